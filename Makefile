@@ -1,0 +1,38 @@
+# pfslam — `make report` builds the report and the book from data; `make test` runs the tests.
+# Both create .venv from environment/requirements.txt (the one exact environment) on first use.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+# The real data (THOR joint recordings, Freiburg logs). Absent data is fine outside CI.
+DATA_DIR ?= ../shared/data
+export PFSLAM_DATA_DIR := $(if $(wildcard $(DATA_DIR)),$(abspath $(DATA_DIR)),)
+# Generated (simulated) data sets: git-ignored, cached by content.
+SIM_DIR ?= build/sim
+DATASETS := data_0 data_1 data_2 data_3 data_4
+export MPLBACKEND := Agg
+
+.PHONY: all venv test report data clean
+
+all: report
+
+$(VENV)/.stamp: environment/requirements.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check uv==0.13.14
+	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/uv pip sync --quiet environment/requirements.txt
+	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/uv pip install --quiet --no-deps -e .
+	touch $@
+
+venv: $(VENV)/.stamp
+
+test: venv
+	$(PY) -m pytest
+	$(VENV)/bin/mypy
+
+data: venv
+	for d in $(DATASETS); do $(VENV)/bin/pfslam simulate --dataset $$d --out $(SIM_DIR) || exit 1; done
+
+report: data
+
+clean:
+	rm -rf build book/_build
