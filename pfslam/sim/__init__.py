@@ -1,0 +1,1 @@
+"""The THOR simulator: worlds (data files) → walk → 3-D lidar → odometry → course-format files."""
