@@ -1,0 +1,166 @@
+"""Figures that the book and the command line share.
+
+Every function builds on a plain :class:`matplotlib.figure.Figure` (no pyplot state, so it works under
+any backend, Agg included, and figures never pile up in a long run) and returns the figure. Pass
+``ax`` to draw into an existing axes instead; the returned figure is then that axes' figure.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
+
+from .geometry import wrap_angle
+from .grid import GridSpec
+
+#: Colours of the three paths, the same in every figure.
+TRACK_COLOUR = "tab:green"  # the study draws its trajectory in green
+DEAD_RECKONING_COLOUR = "tab:red"
+TRUTH_COLOUR = "tab:cyan"
+
+
+def _axes(ax: Axes | None, figsize: tuple[float, float] = (7.0, 6.0)) -> tuple[Figure, Axes]:
+    if ax is not None:
+        fig = ax.get_figure()
+        assert isinstance(fig, Figure)
+        return fig, ax
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def logodds_image(logodds: ArrayLike, clip: float = 10.0) -> np.ndarray:
+    """Display values in ``[0, 1]``: the occupancy probability ``1 / (1 + exp(−l))`` of clipped log-odds.
+
+    With ``cmap="gray"`` free cells are black, occupied white and unknown mid-gray, as in the study.
+
+    >>> logodds_image([[-100.0, 0.0, 100.0]]).round(4).tolist()
+    [[0.0, 0.5, 1.0]]
+    """
+    lo = np.clip(np.asarray(logodds, dtype=np.float64), -clip, clip)
+    return 1.0 / (1.0 + np.exp(-lo))
+
+
+def plot_slam_map(
+    logodds: ArrayLike,
+    grid: GridSpec,
+    track: ArrayLike | None = None,
+    dead_reckoning: ArrayLike | None = None,
+    truth: ArrayLike | None = None,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """The study's figure: the log-odds map in gray with the estimated trajectory in green.
+
+    Parameters
+    ----------
+    logodds : (R, C) array_like of float
+        Map on ``grid`` (row 0 = lowest ``y``), shown with ``origin="lower"`` and ``grid.extent``.
+    grid : GridSpec
+    track : (K, 2+) array_like of float, optional
+        Estimated body positions ``[x_m, y_m, ...]``, green.
+    dead_reckoning : (K, 2+) array_like of float, optional
+        The odometry-only path, red dashed.
+    truth : (K, 2+) array_like of float, optional
+        The true path, cyan.
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Figure
+    """
+    lo = np.asarray(logodds)
+    if lo.shape != grid.shape:
+        raise ValueError(f"logodds has shape {lo.shape}, but its grid is {grid.shape}")
+    fig, ax = _axes(ax)
+    ax.imshow(
+        logodds_image(lo), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest"
+    )
+    for path, colour, label, style in (
+        (truth, TRUTH_COLOUR, "ground truth", "-"),
+        (dead_reckoning, DEAD_RECKONING_COLOUR, "dead reckoning", "--"),
+        (track, TRACK_COLOUR, "estimate", "-"),
+    ):
+        if path is not None:
+            p = np.asarray(path, dtype=np.float64)
+            ax.plot(p[:, 0], p[:, 1], style, color=colour, lw=1.2, label=label)
+    if track is not None or dead_reckoning is not None or truth is not None:
+        ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    x0, x1, y0, y1 = grid.extent
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_error_over_time(
+    stamps_s: ArrayLike,
+    est: ArrayLike,
+    true: ArrayLike,
+    dead_reckoning: ArrayLike | None = None,
+    ax: Axes | None = None,
+) -> Figure:
+    """Position error (metres) and heading error (degrees, right axis) against time since the start.
+
+    Parameters
+    ----------
+    stamps_s : (K,) array_like of float
+    est, true : (K, 3) array_like of float
+        Estimated and true poses at those stamps.
+    dead_reckoning : (K, 3) array_like of float, optional
+        Drawn beside the estimate (position error only).
+    ax : Axes, optional
+    """
+    t = np.asarray(stamps_s, dtype=np.float64)
+    e = np.asarray(est, dtype=np.float64)
+    g = np.asarray(true, dtype=np.float64)
+    if e.shape != g.shape or t.shape != (len(e),):
+        raise ValueError(f"stamps (K,), est and true (K, 3) must agree, got {t.shape}, {e.shape}, {g.shape}")
+    fig, ax = _axes(ax, figsize=(8.0, 3.5))
+    t0 = t - t[0]
+    ax.plot(t0, np.hypot(e[:, 0] - g[:, 0], e[:, 1] - g[:, 1]), color=TRACK_COLOUR, label="position error, estimate")
+    if dead_reckoning is not None:
+        d = np.asarray(dead_reckoning, dtype=np.float64)
+        ax.plot(t0, np.hypot(d[:, 0] - g[:, 0], d[:, 1] - g[:, 1]), "--", color=DEAD_RECKONING_COLOUR,
+                label="position error, dead reckoning")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("position error (m)")
+    ax2 = ax.twinx()
+    ax2.plot(t0, np.degrees(np.abs(wrap_angle(e[:, 2] - g[:, 2]))), color="0.4", lw=0.8, alpha=0.7,
+             label="heading error, estimate")
+    ax2.set_ylabel("heading error (deg)")
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [str(line.get_label()) for line in lines], loc="upper left", fontsize="small")
+    return fig
+
+
+def plot_neff(result: Any, ax: Axes | None = None) -> Figure:
+    """Effective sample size after each update, as a fraction of the particles, with resampling marked.
+
+    ``result`` is a :class:`pfslam.slam.SlamResult` (uses ``update_scans``, ``neff``, ``resampled`` and
+    ``config.particles``; a ``config.resample_threshold`` fraction, when present, is drawn as a line).
+    """
+    scans = np.asarray(result.update_scans)
+    neff = np.asarray(result.neff, dtype=np.float64)
+    resampled = np.asarray(result.resampled, dtype=bool)
+    n = float(result.config.particles)
+    fig, ax = _axes(ax, figsize=(8.0, 3.0))
+    ax.plot(scans, neff / n, color="tab:blue", lw=0.8, label="$N_{eff}$ / N")
+    if resampled.any():
+        ax.plot(scans[resampled], neff[resampled] / n, "v", color="tab:orange", ms=3, label="resampled")
+    threshold = getattr(result.config, "resample_threshold", None)
+    if threshold is not None:
+        ax.axhline(float(threshold), color="0.3", ls=":", lw=1, label="threshold")
+    ax.set_xlabel("scan")
+    ax.set_ylabel("$N_{eff}$ / N")
+    ax.set_ylim(0.0, 1.05)
+    ax.legend(loc="upper right", fontsize="small")
+    return fig
