@@ -28,6 +28,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..geometry import wrap_angle
+from ..robot import ThorHead
+from .joints import JointRecording, JointRepairReport, joints_at, repair_joint_stamps, warn_repair
+from .log import ScanLog
+
 F64 = NDArray[np.float64]
 
 THOR_N_BEAMS = 1081
@@ -271,12 +276,204 @@ def read_lidar_mat(path: str | os.PathLike[str]) -> ThorLidar:
         bad = ~np.isfinite(values)
         if bad.any():
             i = int(np.flatnonzero(bad.reshape(len(values), -1).any(axis=1))[0])
-            raise ThorFormatError(f"{path}: lidar({i + 1}).{name} is not finite ({values[i]!r})")
+            raise ThorFormatError(f"{path}: lidar({i + 1}).{name} is not finite ({values[i].tolist()!r})")
     dt = np.diff(t)
     if np.any(dt <= 0):
         i = int(np.flatnonzero(dt <= 0)[0]) + 1
         raise ThorFormatError(
-            f"{path}: lidar time stamps must increase strictly; lidar({i + 1}).t = {t[i]!r} "
-            f"follows lidar({i}).t = {t[i - 1]!r} (0-based index {i})"
+            f"{path}: lidar time stamps must increase strictly; lidar({i + 1}).t = {float(t[i])!r} "
+            f"follows lidar({i}).t = {float(t[i - 1])!r} (0-based index {i})"
         )
     return ThorLidar(t_s=t, ranges_m=ranges, delta_pose=delta)
+
+
+def write_joint_mat(path: str | os.PathLike[str], ts_s: ArrayLike, head_angles_rad: ArrayLike) -> Path:
+    """Write a course-layout ``train_jointK.mat``: ``ts`` (``1 × N``) and ``head_angles`` (``2 × N``), double.
+
+    Parameters
+    ----------
+    path : path-like
+        Output file (overwritten).
+    ts_s : (N,) array_like of float
+        Time stamps, seconds. Written as given (not repaired or sorted), so a recording with the real
+        files' defects can be written too; values must be finite.
+    head_angles_rad : (2, N) array_like of float
+        Row 0 neck yaw, row 1 head pitch, radians; finite.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    import scipy.io
+
+    path = Path(path)
+    ts = np.asarray(ts_s, dtype=np.float64)
+    ang = np.asarray(head_angles_rad, dtype=np.float64)
+    if ts.ndim != 1 or ts.size == 0:
+        raise ValueError(f"{path}: ts_s must have shape (N,) with N >= 1, got {ts.shape}")
+    if ang.shape != (2, ts.size):
+        raise ValueError(f"{path}: head_angles_rad must have shape (2, {ts.size}), got {ang.shape}")
+    if not (np.all(np.isfinite(ts)) and np.all(np.isfinite(ang))):
+        raise ValueError(f"{path}: ts_s and head_angles_rad must be finite")
+    scipy.io.savemat(path, {"ts": ts[None, :], "head_angles": ang}, format="5", do_compression=False)
+    return path
+
+
+def read_joint_mat(
+    path: str | os.PathLike[str], repair: bool = True, warn: bool = True
+) -> tuple[JointRecording, JointRepairReport]:
+    """Read a ``train_jointK.mat`` (``ts`` 1 × N, ``head_angles`` 2 × N; other variables are ignored).
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.mat`` file.
+    repair : bool
+        Drop samples off the time line with :func:`~pfslam.logs.joints.repair_joint_stamps` (the real
+        files 2, 3 and 4 need it). With ``False``, stamps that do not increase strictly are an error.
+    warn : bool
+        Emit one ``UserWarning`` summarising the repair when anything was dropped.
+
+    Returns
+    -------
+    recording : JointRecording
+        Strictly increasing stamps.
+    report : JointRepairReport
+        What was dropped, and the gaps (kept).
+
+    Raises
+    ------
+    FileNotFoundError, ThorFormatError
+        Missing file; not a ``.mat`` or truncated; a missing variable; wrong shapes; non-finite values;
+        unsorted stamps with ``repair=False``; a repair that would drop too much.
+    """
+    path = Path(path)
+    mat = _loadmat(path)
+    for name in ("ts", "head_angles"):
+        if name not in mat:
+            keys = sorted(k for k in mat if not k.startswith("__"))
+            raise ThorFormatError(f"{path}: no variable '{name}' (the file holds {keys})")
+    ts_raw, ang_raw = mat["ts"], mat["head_angles"]
+    for name, arr in (("ts", ts_raw), ("head_angles", ang_raw)):
+        if not isinstance(arr, np.ndarray) or not np.issubdtype(arr.dtype, np.number):
+            raise ThorFormatError(f"{path}: '{name}' is not a numeric array")
+    if ts_raw.ndim != 2 or min(ts_raw.shape) != 1 or ts_raw.size == 0:
+        raise ThorFormatError(f"{path}: 'ts' has shape {ts_raw.shape}, expected 1 × N")
+    ts = ts_raw.reshape(-1).astype(np.float64)
+    if ang_raw.shape != (2, ts.size):
+        raise ThorFormatError(f"{path}: 'head_angles' has shape {ang_raw.shape}, expected (2, {ts.size}) to match 'ts'")
+    ang = ang_raw.astype(np.float64)
+    for name, arr in (("ts", ts[None, :]), ("head_angles", ang)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i = int(np.flatnonzero(bad.any(axis=0))[0])
+            raise ThorFormatError(f"{path}: '{name}' is not finite at sample {i} (0-based)")
+    if not repair and ts.size > 1 and not np.all(np.diff(ts) > 0):
+        i = int(np.flatnonzero(np.diff(ts) <= 0)[0]) + 1
+        raise ThorFormatError(
+            f"{path}: 'ts' must increase strictly; sample {i} ({float(ts[i])!r}) follows {float(ts[i - 1])!r} "
+            "(read with repair=True to drop samples off the time line)"
+        )
+    try:
+        ts_ok, ang_ok, report = repair_joint_stamps(ts, ang, what=str(path))
+    except ValueError as e:
+        raise ThorFormatError(str(e)) from e
+    if warn:
+        warn_repair(report, str(path))
+    return JointRecording(ts_s=ts_ok, head_angles_rad=ang_ok), report
+
+
+def _dataset_name(lidar_path: Path) -> str:
+    stem = lidar_path.stem
+    prefix = "train_lidar"
+    if stem.startswith(prefix) and stem[len(prefix):].isdigit():
+        return f"data_{int(stem[len(prefix):])}"
+    return stem
+
+
+def load_thor(
+    lidar_path: str | os.PathLike[str],
+    joint_path: str | os.PathLike[str],
+    name: str | None = None,
+    joint_method: str = "interpolate",
+    tolerance_s: float = 0.1,
+    warn: bool = True,
+) -> ScanLog:
+    """Load a THOR data set (``train_lidarK.mat`` + ``train_jointK.mat``) as a :class:`ScanLog`.
+
+    * ``odom_pose`` is the cumulative sum of ``delta_pose`` (odometry frame, the study's ``μ + Δμ``),
+      zero at scan 0: ``odom_pose[k] = Σ_{j=1..k} delta_pose[j]``; ``delta_pose[0]`` (motion before the
+      first scan) is not used and is kept in ``info["delta_pose_0"]``. A ``Δyaw`` outside ``[-π, π]``
+      (a difference of wrapped yaws) is wrapped first, so the summed yaw is continuous; the count is
+      ``info["delta_yaw_wrapped"]``.
+    * ``joints_rad`` are the joint angles at each scan stamp by :func:`~pfslam.logs.joints.joints_at`
+      (``joint_method``: ``"interpolate"`` or ``"nearest"``) on the repaired joint recording. Scans up to
+      ``tolerance_s`` outside the joint recording take its end sample (counted in
+      ``info["scans_joint_clamped"]``); further out is an error.
+    * ``info["joint_repair"]`` is the :class:`~pfslam.logs.joints.JointRepairReport`;
+      ``info["nan_beams"]`` counts ``NaN`` ranges (invalid beams, kept as ``NaN``).
+
+    Parameters
+    ----------
+    lidar_path, joint_path : path-like
+        The two course files.
+    name : str, optional
+        Log name; default ``data_K`` for ``train_lidarK.mat``, else the file stem.
+    joint_method : {"interpolate", "nearest"}
+        How joint angles are looked up at the scan stamps.
+    tolerance_s : float
+        Allowed overhang of the scans beyond the joint recording at either end, seconds.
+    warn : bool
+        Warn (once) when the joint recording was repaired.
+
+    Returns
+    -------
+    ScanLog
+        ``robot = ThorHead()``, beam angles :data:`THOR_BEAM_ANGLES_RAD`, limits 0.1–30 m.
+    """
+    lidar_path, joint_path = Path(lidar_path), Path(joint_path)
+    lidar = read_lidar_mat(lidar_path)
+    if lidar.ranges_m.shape[1] != THOR_N_BEAMS:
+        raise ThorFormatError(
+            f"{lidar_path}: lidar.scan has {lidar.ranges_m.shape[1]} beams; THOR scans have {THOR_N_BEAMS} "
+            "(−135° … +135° at 0.25°)"
+        )
+    joints, report = read_joint_mat(joint_path, warn=warn)
+    j0, j1 = float(joints.ts_s[0]), float(joints.ts_s[-1])
+    t0, t1 = float(lidar.t_s[0]), float(lidar.t_s[-1])
+    if t0 < j0 - tolerance_s or t1 > j1 + tolerance_s:
+        raise ThorFormatError(
+            f"{lidar_path}: lidar stamps [{t0!r}, {t1!r}] s are not covered by the joint recording "
+            f"{joint_path} [{j0!r}, {j1!r}] s (tolerance {tolerance_s} s at either end: "
+            f"{max(j0 - t0, 0.0):.3f} s missing at the start, {max(t1 - j1, 0.0):.3f} s at the end)"
+        )
+    joints_rad = joints_at(joints.ts_s, joints.head_angles_rad, lidar.t_s, method=joint_method,
+                           tolerance_s=tolerance_s)
+    delta = lidar.delta_pose.copy()
+    delta[0] = 0.0
+    big = np.abs(delta[:, 2]) > np.pi
+    delta[big, 2] = wrap_angle(delta[big, 2])
+    odom = np.cumsum(delta, axis=0)
+    info = {
+        "lidar_file": str(lidar_path),
+        "joint_file": str(joint_path),
+        "joint_repair": report,
+        "joint_method": joint_method,
+        "scans_joint_clamped": int(np.sum((lidar.t_s < j0) | (lidar.t_s > j1))),
+        "delta_yaw_wrapped": int(big.sum()),
+        "delta_pose_0": lidar.delta_pose[0].tolist(),
+        "nan_beams": int(np.isnan(lidar.ranges_m).sum()),
+    }
+    return ScanLog(
+        stamps_s=lidar.t_s,
+        ranges_m=lidar.ranges_m,
+        angles_rad=THOR_BEAM_ANGLES_RAD.copy(),
+        odom_pose=odom,
+        range_min_m=THOR_RANGE_MIN_M,
+        range_max_m=THOR_RANGE_MAX_M,
+        robot=ThorHead(),
+        joints_rad=joints_rad,
+        name=_dataset_name(lidar_path) if name is None else name,
+        info=info,
+    )
