@@ -1,0 +1,69 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+import argparse
+
+from pfslam.evaluate import add_arguments, evaluate_files, json_safe, main
+from pfslam.export import write_tum
+
+
+def cli_main(argv):
+    # the sub-command's own parser, as pfslam.cli builds it (without importing the other commands)
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return main(parser.parse_args(argv[1:]))
+
+
+def _files(tmp_path):
+    stamps = np.array([976052905.167303, 976052906.5, 976052907.25])
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, np.pi / 2]])
+    traj = write_tum(tmp_path / "t.tum", stamps, poses)
+    rel = tmp_path / "r.relations"
+    rel.write_text(
+        "976052905.167303 976052906.500000 1.1 0 0 0 0 0\n"  # 0.1 m off
+        f"976052906.500000 976052907.250000 0 0 0 0 0 {math.pi / 2 + math.radians(4.0)}\n"  # 4° off
+        "976052906.500000 976052999.000000 0 0 0 0 0 0\n"  # stamp not in the trajectory
+    )
+    return rel, traj
+
+
+def test_evaluate_files_scores_a_tum_trajectory(tmp_path):
+    rel, traj = _files(tmp_path)
+    s = evaluate_files(rel, traj)
+    assert s["relations_used"] == 2 and s["relations_missing"] == 1
+    assert s["relations_trans_mean_m"] == pytest.approx(0.05)
+    assert s["relations_trans_std_m"] == pytest.approx(0.05)
+    assert s["relations_rot_mean_deg"] == pytest.approx(2.0)
+    assert s["relations_rot_sq_mean_deg2"] == pytest.approx(8.0)
+
+
+def test_evaluate_command_prints_and_writes_json(tmp_path, capsys):
+    rel, traj = _files(tmp_path)
+    out = tmp_path / "s.json"
+    assert cli_main(["evaluate", "--relations", str(rel), "--trajectory", str(traj), "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "relations used     2 (missing: 1)" in text
+    assert "0.0500 ± 0.0500 m" in text
+    data = json.loads(out.read_text())
+    assert data["relations_used"] == 2 and data["relations_trans_mean_m"] == pytest.approx(0.05)
+
+
+def test_evaluate_command_fails_when_nothing_matches(tmp_path, capsys):
+    rel = tmp_path / "r.relations"
+    rel.write_text("1 2 0 0 0 0 0 0\n")
+    traj = write_tum(tmp_path / "t.tum", [5.0, 6.0], np.zeros((2, 3)))
+    out = tmp_path / "s.json"
+    assert cli_main(["evaluate", "--relations", str(rel), "--trajectory", str(traj), "--json", str(out)]) == 1
+    assert "no relation" in capsys.readouterr().err
+    assert json.loads(out.read_text())["relations_trans_mean_m"] is None
+
+
+def test_json_safe_replaces_non_finite_recursively():
+    assert json_safe({"a": float("nan"), "b": {"c": float("inf"), "d": 1.5}, "e": 2}) == {
+        "a": None,
+        "b": {"c": None, "d": 1.5},
+        "e": 2,
+    }
