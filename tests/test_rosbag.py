@@ -1,0 +1,175 @@
+"""ROS1 bag reader: a small bag written here, truncation, and the real Freiburg bags."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pfslam.logs.carmen import flaser_angles, read_clf
+from pfslam.logs.rosbag import read_bag, yaw_from_quaternion
+
+T0 = 1_000_000_000  # seconds
+
+
+def _write_bag(path: Path, scan_stamps_s: list[float], odom: list[tuple[float, float, float, float]], extra: int = 2,
+               mount: tuple[float, float, float] | None = (0.04, -0.01, 0.1)) -> None:
+    """A bag with /scan (4 beams), /odom ``(t, x, y, yaw)``, /tf_static (the mount) and ``extra`` /chatter messages."""
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS1_NOETIC)
+    store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
+    T = store.types
+    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
+
+    def header(t: float, frame: str) -> object:
+        sec = int(np.floor(t))
+        return Header(seq=0, stamp=Time(sec=sec, nanosec=int(round((t - sec) * 1e9))), frame_id=frame)
+
+    def quat(yaw: float) -> object:
+        return T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=np.sin(yaw / 2), w=np.cos(yaw / 2))
+
+    P, V3 = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Vector3"]
+    with Writer(path) as w:
+        c_scan = w.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=store)
+        c_odom = w.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=store)
+        c_tf = w.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=store)
+        c_chat = w.add_connection("/chatter", "std_msgs/msg/String", typestore=store)
+        if mount is not None:
+            tr = T["geometry_msgs/msg/TransformStamped"](
+                header=header(T0, "base_link"), child_frame_id="laser",
+                transform=T["geometry_msgs/msg/Transform"](translation=V3(x=mount[0], y=mount[1], z=0.0), rotation=quat(mount[2])),
+            )
+            msg = T["tf2_msgs/msg/TFMessage"](transforms=[tr])
+            w.write(c_tf, T0 * 10**9, store.serialize_ros1(msg, c_tf.msgtype))
+        events = [(t, "scan", i) for i, t in enumerate(scan_stamps_s)] + [(o[0], "odom", i) for i, o in enumerate(odom)]
+        for t, kind, i in sorted(events):
+            ns = int(round(t * 1e9))
+            if kind == "scan":
+                msg = T["sensor_msgs/msg/LaserScan"](
+                    header=header(t, "laser"), angle_min=-np.pi / 2, angle_max=np.pi / 2, angle_increment=np.pi / 3,
+                    time_increment=0.0, scan_time=0.0, range_min=0.1, range_max=80.0,
+                    ranges=np.array([1.0, 2.0, 81.91, i], dtype=np.float32), intensities=np.zeros(0, np.float32),
+                )
+                w.write(c_scan, ns, store.serialize_ros1(msg, c_scan.msgtype))
+            else:
+                _, x, y, yaw = odom[i]
+                pose = T["geometry_msgs/msg/PoseWithCovariance"](
+                    pose=T["geometry_msgs/msg/Pose"](position=P(x=x, y=y, z=0.0), orientation=quat(yaw)), covariance=np.zeros(36))
+                twist = T["geometry_msgs/msg/TwistWithCovariance"](
+                    twist=T["geometry_msgs/msg/Twist"](linear=V3(x=0.0, y=0.0, z=0.0), angular=V3(x=0.0, y=0.0, z=0.0)),
+                    covariance=np.zeros(36))
+                msg = T["nav_msgs/msg/Odometry"](header=header(t, "odom"), child_frame_id="base_link", pose=pose, twist=twist)
+                w.write(c_odom, ns, store.serialize_ros1(msg, c_odom.msgtype))
+        for k in range(extra):
+            w.write(c_chat, (T0 + k) * 10**9, store.serialize_ros1(T["std_msgs/msg/String"](data="hi"), c_chat.msgtype))
+
+
+@pytest.fixture
+def small_bag(tmp_path: Path) -> Path:
+    path = tmp_path / "small.orig.bag"
+    odom = [(T0 + 0.0, 0.0, 0.0, 3.0), (T0 + 1.0, 1.0, 2.0, -3.0), (T0 + 2.0, 3.0, 2.0, -2.0)]
+    _write_bag(path, [T0 + 0.5, T0 + 1.25, T0 + 2.5], odom)
+    return path
+
+
+def test_yaw_from_quaternion() -> None:
+    yaw = np.array([-3.0, -1.0, 0.0, 2.5])
+    assert np.allclose(yaw_from_quaternion(0, 0, np.sin(yaw / 2), np.cos(yaw / 2)), yaw)
+
+
+def test_small_bag(small_bag: Path) -> None:
+    log = read_bag(small_bag)
+    assert log.name == "small"
+    assert np.allclose(log.stamps_s - T0, [0.5, 1.25, 2.5], atol=1e-6)
+    assert np.allclose(log.angles_rad, [-np.pi / 2, -np.pi / 6, np.pi / 6, np.pi / 2], atol=1e-6)
+    assert log.ranges_m.dtype == np.float32
+    assert log.ranges_m[:, 3].tolist() == [0.0, 1.0, 2.0]
+    assert log.range_max_m == 80.0 and abs(log.range_min_m - 0.1) < 1e-7
+    # yaw 3 -> -3 is +0.283 rad through pi, then -3 -> -2 is +1.
+    u = 2 * np.pi - 6.0
+    expected = [[0.5, 1.0, 3.0 + u / 2], [1.5, 2.0, 3.0 + u + 0.25], [3.0, 2.0, 3.0 + u + 1.0]]
+    assert np.allclose(log.odom_pose, expected, atol=1e-9)
+    assert log.info["odom_clamped_scans"] == 1  # the last scan is 0.5 s after the last odometry
+    assert log.info["skipped_topics"] == {"/chatter": 2}
+    assert log.robot.mount_x_m == pytest.approx(0.04) and log.robot.mount_y_m == pytest.approx(-0.01)
+    assert log.robot.mount_yaw_rad == pytest.approx(0.1)
+    assert log.info["mount_source"].startswith("/tf_static")
+
+
+def test_bag_angle_conventions(small_bag: Path) -> None:
+    assert np.array_equal(read_bag(small_bag, angle_convention="degree").angles_rad, flaser_angles(4, "degree"))
+    assert read_bag(small_bag, range_max_m=50.0).range_max_m == 50.0
+    with pytest.raises(ValueError, match="angle_convention"):
+        read_bag(small_bag, angle_convention="rad")
+
+
+def test_bag_without_mount_and_missing_topic(tmp_path: Path) -> None:
+    path = tmp_path / "nomount.bag"
+    _write_bag(path, [T0 + 0.5], [(T0, 0.0, 0.0, 0.0), (T0 + 1.0, 1.0, 0.0, 0.0)], extra=0, mount=None)
+    log = read_bag(path)
+    assert (log.robot.mount_x_m, log.robot.mount_y_m, log.robot.mount_yaw_rad) == (0.0, 0.0, 0.0)
+    assert "assumed 0" in log.info["mount_source"]
+    assert log.info["skipped_topics"] == {"/chatter": 0}
+    with pytest.raises(ValueError, match="no topic '/laser'"):
+        read_bag(path, scan_topic="/laser")
+
+
+@pytest.mark.parametrize("keep", [0.2, 0.6, 0.95])
+def test_truncated_bag_is_a_clear_error(small_bag: Path, tmp_path: Path, keep: float) -> None:
+    data = small_bag.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: int(len(data) * keep)])
+    with pytest.raises(ValueError, match=r"cut\.bag: cannot read the bag"):
+        read_bag(cut)
+
+
+@pytest.mark.realdata
+def test_truncated_real_bag(freiburg_dir: Path, tmp_path: Path) -> None:
+    data = (freiburg_dir / "mit-csail.orig.bag").read_bytes()
+    cut = tmp_path / "mit-csail.orig.bag"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="cannot read the bag"):
+        read_bag(cut)
+
+
+@pytest.mark.realdata
+def test_mit_csail_clf_and_bag_are_the_same_log(freiburg_dir: Path) -> None:
+    clf = read_clf(freiburg_dir / "mit-csail.clf")
+    bag = read_bag(freiburg_dir / "mit-csail.orig.bag")
+    assert clf.name == bag.name == "mit-csail"
+    assert len(clf) == len(bag) == 1988 and clf.ranges_m.shape == bag.ranges_m.shape == (1988, 361)
+    assert np.max(np.abs(clf.stamps_s - bag.stamps_s)) < 1e-6
+    assert np.array_equal(clf.ranges_m, bag.ranges_m)
+    assert np.max(np.abs(clf.angles_rad - bag.angles_rad)) < 1e-6
+    assert np.max(np.abs(clf.odom_pose[:, :2] - bag.odom_pose[:, :2])) < 1e-6
+    assert np.max(np.abs(clf.odom_pose[:, 2] - bag.odom_pose[:, 2])) < 1e-9
+    assert clf.range_max_m == bag.range_max_m == 80.0
+    assert clf.range_min_m == pytest.approx(bag.range_min_m)
+    assert clf.robot.mount_x_m == bag.robot.mount_x_m == 0.0
+    # "no return" (81.91 m) is at or above range_max in both
+    assert int(np.sum(bag.ranges_m >= bag.range_max_m)) == int(np.sum(clf.ranges_m >= clf.range_max_m)) == 23711
+
+
+@pytest.mark.realdata
+def test_fr079_bag(freiburg_dir: Path) -> None:
+    log = read_bag(freiburg_dir / "fr079.orig.bag")
+    assert log.ranges_m.shape == (4934, 360)
+    assert log.robot.mount_x_m == pytest.approx(0.04) and log.robot.mount_yaw_rad == 0.0
+    assert log.info["odom_clamped_scans"] == 1 and log.info["skipped_topics"] == {}
+    assert log.duration_s == pytest.approx(1061, abs=1)
+    assert np.all(np.abs(np.diff(log.odom_pose[:, 2])) < 1.0)  # yaw unwrapped
+
+
+@pytest.mark.realdata
+def test_intel_bag_loads_fast(freiburg_dir: Path) -> None:
+    t = time.perf_counter()
+    log = read_bag(freiburg_dir / "intel.orig.bag")
+    elapsed = time.perf_counter() - t
+    assert log.ranges_m.shape == (13631, 180)
+    assert log.duration_s == pytest.approx(2691, abs=1)
+    assert log.info["odom_clamped_scans"] == 1
+    assert elapsed < 15.0, f"Intel took {elapsed:.1f} s to load"
