@@ -147,7 +147,10 @@ def _check_recording(ts_s: ArrayLike, head_angles_rad: ArrayLike, what: str) -> 
 
 
 def time_line(ts_s: ArrayLike) -> NDArray[np.intp]:
-    """Indices of the longest strictly increasing subsequence of ``ts_s``, earliest sample on ties.
+    """Indices of the longest strictly increasing subsequence of ``ts_s``, earliest samples on ties.
+
+    Among several longest subsequences, the one with the lexicographically smallest indices: equal
+    stamps keep the first, and a replayed stretch as long as what it replays loses to the original.
 
     Parameters
     ----------
@@ -165,6 +168,8 @@ def time_line(ts_s: ArrayLike) -> NDArray[np.intp]:
     [0, 1, 3, 5]
     >>> time_line([0.0, 9.0, 2.0, 3.0]).tolist()   # a forward spike is off the line
     [0, 2, 3]
+    >>> time_line([0.0, 1.0, 2.0, 3.0, 1.5, 2.5]).tolist()   # a tie: the earlier samples win
+    [0, 1, 2, 3]
     """
     ts = np.asarray(ts_s, dtype=np.float64)
     n = ts.size
@@ -173,26 +178,31 @@ def time_line(ts_s: ArrayLike) -> NDArray[np.intp]:
     if n == 1 or np.all(np.diff(ts) > 0):
         return np.arange(n, dtype=np.intp)
     values = ts.tolist()
-    tail_vals: list[float] = []  # smallest last stamp of an increasing run of each length
-    tail_idx: list[int] = []
-    prev = [-1] * n
-    for i, v in enumerate(values):
-        pos = bisect.bisect_left(tail_vals, v)
-        if pos < len(tail_vals) and tail_vals[pos] == v:
-            continue  # an equal stamp already ends a run this long, earlier: keep that one
-        prev[i] = tail_idx[pos - 1] if pos > 0 else -1
-        if pos == len(tail_vals):
-            tail_vals.append(v)
-            tail_idx.append(i)
+    # longest[i]: length of the longest strictly increasing run of stamps that starts at sample i
+    # (patience sorting from the end on the negated stamps)
+    longest = [0] * n
+    tails: list[float] = []
+    for i in range(n - 1, -1, -1):
+        v = -values[i]
+        pos = bisect.bisect_left(tails, v)
+        if pos == len(tails):
+            tails.append(v)
         else:
-            tail_vals[pos] = v
-            tail_idx[pos] = i
+            tails[pos] = v
+        longest[i] = pos + 1
+    # walk forward taking the earliest sample that still allows a longest line: among lines of equal
+    # length this keeps the earliest samples (the original over a later copy)
+    need = len(tails)
     out = []
-    i = tail_idx[-1]
-    while i >= 0:
-        out.append(i)
-        i = prev[i]
-    return np.array(out[::-1], dtype=np.intp)
+    last = -np.inf
+    for i in range(n):
+        if need == 0:
+            break
+        if longest[i] == need and values[i] > last:
+            out.append(i)
+            last = values[i]
+            need -= 1
+    return np.array(out, dtype=np.intp)
 
 
 def repair_joint_stamps(
