@@ -26,11 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", required=True, type=Path, help="estimated trajectory, TUM format")
     parser.add_argument("--json", type=Path, default=None, help="also write the scores to this JSON file")
     parser.add_argument(
-        "--stamp-tol", type=float, default=1e-6, help="largest stamp difference (s) that counts as the same scan"
+        "--stamp-tol", type=float, default=1e-4, help="largest stamp difference (s) that counts as the same scan (default 1e-4)"
     )
 
 
-def evaluate_files(relations: Path, trajectory: Path, stamp_tol_s: float = 1e-6) -> dict[str, float | int]:
+def evaluate_files(relations: Path, trajectory: Path, stamp_tol_s: float = 1e-4) -> dict[str, float | int]:
     """Relation scores of a TUM trajectory file (the keys of :meth:`RelationErrors.summary`)."""
     stamps, poses = read_tum(trajectory)
     return relation_errors(stamps, poses, read_relations(relations), stamp_tol_s=stamp_tol_s).summary()

@@ -402,6 +402,8 @@ class RelationErrors:
         Relations with at least one stamp not found (not scored).
     missing_stamps_s : (n,) ndarray of float64
         The stamps that were not found (sorted, unique).
+    ambiguous : int
+        Used relations where a second scan stamp lay within the tolerance (the nearest was taken).
     """
 
     trans_m: F64
@@ -409,13 +411,14 @@ class RelationErrors:
     used: int
     missing: int
     missing_stamps_s: F64 = field(default_factory=lambda: np.zeros(0))
+    ambiguous: int = 0
 
     def summary(self, prefix: str = "relations_") -> dict[str, float | int]:
         """Mean ± std of |error| (the benchmark's "absolute" errors), mean of squares, counts.
 
         Keys (after ``prefix``): ``trans_mean_m``, ``trans_std_m``, ``rot_mean_deg``, ``rot_std_deg``,
         ``trans_sq_mean_m2``, ``trans_sq_std_m2``, ``rot_sq_mean_deg2``, ``rot_sq_std_deg2``, ``used``,
-        ``missing``. Standard deviations are population ones (``ddof=0``); NaN when nothing was used.
+        ``missing``, ``ambiguous``. Standard deviations are population ones (``ddof=0``); NaN when nothing was used.
         """
         def stats(x: F64) -> tuple[float, float]:
             if len(x) == 0:
@@ -437,26 +440,31 @@ class RelationErrors:
             prefix + "rot_sq_std_deg2": rqs,
             prefix + "used": self.used,
             prefix + "missing": self.missing,
+            prefix + "ambiguous": self.ambiguous,
         }
 
 
-def _match_stamps(stamps_s: F64, query_s: F64, tol_s: float) -> NDArray[np.int64]:
-    """Index of the scan stamp within ``tol_s`` of each query stamp, or -1."""
-    if len(stamps_s) == 0:
-        return np.full(len(query_s), -1, dtype=np.int64)
+def _match_stamps(stamps_s: F64, query_s: F64, tol_s: float) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """Index of the nearest scan stamp within ``tol_s`` of each query stamp (or -1), and whether
+    another scan stamp was within ``tol_s`` too."""
     i = np.searchsorted(stamps_s, query_s)
-    lo = np.clip(i - 1, 0, len(stamps_s) - 1)
-    hi = np.clip(i, 0, len(stamps_s) - 1)
-    best = np.where(np.abs(stamps_s[lo] - query_s) <= np.abs(stamps_s[hi] - query_s), lo, hi)
-    ok = np.abs(stamps_s[best] - query_s) <= tol_s
-    return np.where(ok, best, -1).astype(np.int64)
+    # The nearest stamp is i - 1 or i; i + 1 can only be a second one within the tolerance.
+    cand = np.clip(i[:, None] + np.array([-1, 0, 1]), 0, len(stamps_s) - 1)
+    dist = np.abs(stamps_s[cand] - query_s[:, None])
+    dist[:, 1][cand[:, 1] == cand[:, 0]] = np.inf  # a clipped duplicate is not a second stamp
+    dist[:, 2][cand[:, 2] == cand[:, 1]] = np.inf
+    k = np.argmin(dist, axis=1)
+    best = cand[np.arange(len(cand)), k]
+    ok = dist[np.arange(len(cand)), k] <= tol_s
+    both = np.sum(dist <= tol_s, axis=1) >= 2
+    return np.where(ok, best, -1).astype(np.int64), both
 
 
 def relation_errors(
     stamps_s: ArrayLike,
     poses: ArrayLike,
     relations: Relations,
-    stamp_tol_s: float = 1e-6,
+    stamp_tol_s: float = 1e-4,
 ) -> RelationErrors:
     """Score estimated poses with the benchmark relations (Kümmerle et al. 2009).
 
@@ -474,7 +482,11 @@ def relation_errors(
         Estimated poses, any fixed frame (relations are frame-free).
     relations : Relations
     stamp_tol_s : float
-        Largest stamp difference that counts as "the same scan".
+        Largest stamp difference that counts as "the same scan". The default 0.1 ms is needed: the
+        MIT CSAIL relations are written with 10 µs resolution (``1134864646.32420`` for the scan at
+        ``1134864646.324203``), so 1052 of their 1172 relations match no scan within 1 µs. The
+        nearest scan stamp is taken; relations where a second scan stamp also lies within the
+        tolerance are counted in ``ambiguous`` (Intel has scans 6 µs apart).
 
     Returns
     -------
@@ -493,8 +505,10 @@ def relation_errors(
         raise ValueError(f"stamps_s has shape {st.shape}, expected ({len(p)},) to match poses")
     if len(st) > 1 and not np.all(np.diff(st) > 0):
         raise ValueError("stamps_s must increase strictly")
-    i1 = _match_stamps(st, relations.t1_s, stamp_tol_s)
-    i2 = _match_stamps(st, relations.t2_s, stamp_tol_s)
+    if len(st) == 0:
+        raise ValueError("no estimated poses")
+    i1, amb1 = _match_stamps(st, relations.t1_s, stamp_tol_s)
+    i2, amb2 = _match_stamps(st, relations.t2_s, stamp_tol_s)
     ok = (i1 >= 0) & (i2 >= 0)
     missing_stamps = np.unique(np.concatenate([relations.t1_s[i1 < 0], relations.t2_s[i2 < 0]]))
     est = se2_relative(p[i1[ok]], p[i2[ok]])
@@ -505,4 +519,5 @@ def relation_errors(
         used=int(ok.sum()),
         missing=int((~ok).sum()),
         missing_stamps_s=missing_stamps,
+        ambiguous=int(np.sum(ok & (amb1 | amb2))),
     )

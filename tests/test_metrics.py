@@ -292,11 +292,22 @@ def test_relation_errors_are_frame_free_and_use_the_t1_frame():
 def test_relation_stamps_match_only_within_tolerance():
     stamps = np.array([1.0, 2.0, 3.0])
     poses = np.zeros((3, 3))
-    rel = Relations(np.array([1.0 + 5e-7, 1.0]), np.array([2.0, 2.0 + 1e-3]), np.zeros((2, 3)))
+    rel = Relations(np.array([1.0 + 5e-5, 1.0]), np.array([2.0, 2.0 + 1e-3]), np.zeros((2, 3)))
     err = relation_errors(stamps, poses, rel)
     assert err.used == 1 and err.missing == 1
     assert err.missing_stamps_s.tolist() == [2.001]
     assert relation_errors(stamps, poses, rel, stamp_tol_s=1e-2).used == 2
+    assert relation_errors(stamps, poses, rel, stamp_tol_s=1e-6).used == 0
+
+
+def test_relation_stamps_take_the_nearest_scan_and_count_ambiguity():
+    stamps = np.array([1.0, 1.0 + 6e-6, 2.0])  # two scans 6 µs apart, as in Intel
+    poses = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    rel = Relations(np.array([1.0, 1.0 + 6e-6]), np.array([2.0, 2.0]), np.array([[1.0, 0, 0], [-4.0, 0, 0]]))
+    err = relation_errors(stamps, poses, rel)
+    assert err.used == 2 and err.ambiguous == 2
+    assert np.allclose(err.trans_m, 0.0)
+    assert relation_errors(stamps, poses, rel, stamp_tol_s=1e-6).ambiguous == 0
 
 
 def test_relation_errors_with_nothing_used_gives_nan_not_a_crash():
@@ -312,3 +323,29 @@ def test_relation_errors_input_checks():
         relation_errors(np.array([2.0, 1.0]), np.zeros((2, 3)), rel)
     with pytest.raises(ValueError, match="stamps_s has shape"):
         relation_errors(np.array([1.0]), np.zeros((2, 3)), rel)
+
+
+# --- the published odometry-only scores (README of the benchmark data) --------------------------
+
+ODOMETRY_SCORES = {  # relations trans mean ± std (m), all relations used
+    "intel": (7.38, 14.35, 2984),
+    "fr079": (6.50, 13.66, 1685),
+    "mit-csail": (1.68, 5.29, 1172),
+}
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize(
+    "name", [pytest.param("intel", marks=pytest.mark.slow), "fr079", "mit-csail"]
+)
+def test_odometry_alone_scores_as_published(freiburg_dir, name):
+    from pfslam.logs.rosbag import read_bag
+
+    log = read_bag(freiburg_dir / f"{name}.orig.bag")
+    rel = read_relations(freiburg_dir / f"{name}.relations")
+    mean, std, n = ODOMETRY_SCORES[name]
+    for poses in (log.odom_pose, dead_reckoning(log)):  # relations are frame-free: same score
+        s = relation_errors(log.stamps_s, poses, rel).summary()
+        assert s["relations_used"] == n and s["relations_missing"] == 0 and s["relations_ambiguous"] == 0
+        assert round(s["relations_trans_mean_m"], 2) == mean
+        assert round(s["relations_trans_std_m"], 2) == std
