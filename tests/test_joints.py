@@ -202,6 +202,7 @@ def test_read_joint_mat_errors(tmp_path: Path) -> None:
         "f": ({"ts": np.arange(3.0)[None], "head_angles": np.array([[0, 0, 0], [0, np.nan, 0.0]])},
               r"'head_angles' is not finite at sample 1"),
         "g": ({"ts": np.array([["a"]]), "head_angles": np.zeros((2, 1))}, r"'ts' is not a numeric array"),
+        "h": ({"ts": np.zeros((1, 1)), "head_angles": np.zeros((2, 1)) * 1j}, r"'head_angles' is not a numeric"),
     }
     for name, (content, message) in cases.items():
         scipy.io.savemat(tmp_path / f"{name}.mat", content)

@@ -171,6 +171,7 @@ def test_missing_variable_and_fields(tmp_path: Path) -> None:
         ("t", np.ones((1, 2)), r"lidar\(2\)\.t has 2 values, expected 1"),
         ("t", np.array([[np.nan]]), r"lidar\(2\)\.t is not finite"),
         ("delta_pose", np.array([[0.0, np.inf, 0.0]]), r"lidar\(2\)\.delta_pose is not finite"),
+        ("delta_pose", np.array([[1j, 0.0, 0.0]]), r"lidar\(2\)\.delta_pose is complex128, expected numbers"),
         ("t", np.array([[1.0]]), r"lidar time stamps must increase strictly; lidar\(2\)\.t = 1\.0 follows lidar\(1\)\.t .*index 1\)"),
     ],
 )

@@ -209,6 +209,16 @@ def _loadmat(path: Path) -> dict:
 def _stack_field(path: Path, lidar: np.ndarray, field_name: str, width: int | None) -> np.ndarray:
     """``(K, width)`` float64 stack of one struct field; every element must be a vector of one length."""
     cells = lidar[field_name].ravel()
+    if all(isinstance(a, np.ndarray) for a in cells):
+        shapes = {a.shape for a in cells}
+        kinds = {a.dtype.kind for a in cells}
+        if len(shapes) == 1 and kinds <= {"f", "i", "u", "b"}:
+            (shape,) = shapes
+            n = int(np.prod(shape))
+            if len(shape) <= 2 and n == max(shape, default=1) and n > 0 and width in (None, n):
+                # fast path: every cell the same vector shape; one concatenation, no per-cell checks
+                return np.concatenate([a.reshape(1, n) for a in cells])
+    # slow path: find the first bad element and say which
     arrays = []
     for i, a in enumerate(cells):
         a = np.asarray(a)
@@ -221,7 +231,7 @@ def _stack_field(path: Path, lidar: np.ndarray, field_name: str, width: int | No
                 f"{path}: lidar({i + 1}).{field_name} has {a.size} values, expected {width} like the "
                 f"{'first scan' if field_name == 'scan' else 'course layout'}"
             )
-        if not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
+        if a.dtype.kind not in "fiub":
             raise ThorFormatError(f"{path}: lidar({i + 1}).{field_name} is {a.dtype}, expected numbers")
         arrays.append(a.reshape(-1))
     return np.stack(arrays)
@@ -356,7 +366,7 @@ def read_joint_mat(
             raise ThorFormatError(f"{path}: no variable '{name}' (the file holds {keys})")
     ts_raw, ang_raw = mat["ts"], mat["head_angles"]
     for name, arr in (("ts", ts_raw), ("head_angles", ang_raw)):
-        if not isinstance(arr, np.ndarray) or not np.issubdtype(arr.dtype, np.number):
+        if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "fiub":
             raise ThorFormatError(f"{path}: '{name}' is not a numeric array")
     if ts_raw.ndim != 2 or min(ts_raw.shape) != 1 or ts_raw.size == 0:
         raise ThorFormatError(f"{path}: 'ts' has shape {ts_raw.shape}, expected 1 × N")
