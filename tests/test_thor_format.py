@@ -80,6 +80,17 @@ def test_written_file_has_course_layout(tmp_path: Path) -> None:
     assert obj.shape == (5,) and obj[4]._fieldnames == ["t", "scan", "delta_pose"] and obj[4].t == t[4]
 
 
+def test_writers_are_deterministic(tmp_path: Path) -> None:
+    t, r, d = _sample(3)
+    a = write_lidar_mat(tmp_path / "a.mat", t, r, d).read_bytes()
+    b = write_lidar_mat(tmp_path / "b.mat", t, r, d).read_bytes()
+    assert a == b and a[:116].rstrip() == b"MATLAB 5.0 MAT-file, Platform: pfslam, written by pfslam.logs.thor"
+    ang = np.stack([np.arange(3.0), -np.arange(3.0)])
+    ja = write_joint_mat(tmp_path / "ja.mat", t, ang).read_bytes()
+    jb = write_joint_mat(tmp_path / "jb.mat", t, ang).read_bytes()
+    assert ja == jb and ja[:116] == a[:116]
+
+
 def test_writer_rejects_bad_shapes(tmp_path: Path) -> None:
     t, r, d = _sample(3)
     with pytest.raises(ValueError, match="ranges_m must have shape"):

@@ -21,7 +21,6 @@ MATLAB read like any struct array.
 from __future__ import annotations
 
 import os
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,8 +51,26 @@ _FIELD_NAME_LEN = 16  # bytes per field name, NUL padded (> len("delta_pose"))
 
 
 def _mat_header() -> bytes:
-    text = f"MATLAB 5.0 MAT-file, Platform: pfslam, Created on: {time.asctime()}".encode("ascii")
-    return text.ljust(116, b" ")[:116] + b"\x00" * 8 + np.array([0x0100], "<u2").tobytes() + b"IM"
+    # no creation date (unlike scipy.io.savemat): the same data gives the same bytes, so generated
+    # data sets are reproducible and can be cached by content
+    text = b"MATLAB 5.0 MAT-file, Platform: pfslam, written by pfslam.logs.thor"
+    return text.ljust(116, b" ") + b"\x00" * 8 + np.array([0x0100], "<u2").tobytes() + b"IM"
+
+
+def _named_double_matrix(name: str, a: NDArray[np.float64]) -> bytes:
+    """One uncompressed miMATRIX element: a named 2-D double matrix (column-major data, as MAT v5 wants)."""
+    rows, cols = a.shape
+    name_b = name.encode("ascii")
+    data = np.asarray(a, dtype="<f8").tobytes(order="F")
+    body = (
+        np.array([_MI_UINT32, 8, _MX_DOUBLE, 0, _MI_INT32, 8, rows, cols, _MI_INT8, len(name_b)], "<u4").tobytes()
+        + name_b.ljust(_pad8(len(name_b)), b"\x00")
+        + np.array([_MI_DOUBLE, len(data)], "<u4").tobytes()
+        + data
+    )
+    if len(body) >= 2**32:
+        raise ValueError(f"variable {name!r} exceeds the 4 GiB limit of a MAT v5 variable")
+    return np.array([_MI_MATRIX, len(body)], "<u4").tobytes() + body
 
 
 def _pad8(n: int) -> int:
@@ -104,7 +121,7 @@ def write_lidar_mat(path: str | os.PathLike[str], t_s: ArrayLike, ranges_m: Arra
     Returns
     -------
     Path
-        ``path``.
+        ``path``. Uncompressed MAT v5, no creation date: the same data gives the same bytes.
 
     Examples
     --------
@@ -313,10 +330,8 @@ def write_joint_mat(path: str | os.PathLike[str], ts_s: ArrayLike, head_angles_r
     Returns
     -------
     Path
-        ``path``.
+        ``path``. Uncompressed MAT v5, no creation date: the same data gives the same bytes.
     """
-    import scipy.io
-
     path = Path(path)
     ts = np.asarray(ts_s, dtype=np.float64)
     ang = np.asarray(head_angles_rad, dtype=np.float64)
@@ -326,7 +341,10 @@ def write_joint_mat(path: str | os.PathLike[str], ts_s: ArrayLike, head_angles_r
         raise ValueError(f"{path}: head_angles_rad must have shape (2, {ts.size}), got {ang.shape}")
     if not (np.all(np.isfinite(ts)) and np.all(np.isfinite(ang))):
         raise ValueError(f"{path}: ts_s and head_angles_rad must be finite")
-    scipy.io.savemat(path, {"ts": ts[None, :], "head_angles": ang}, format="5", do_compression=False)
+    with open(path, "wb") as f:
+        f.write(_mat_header())
+        f.write(_named_double_matrix("ts", ts[None, :]))
+        f.write(_named_double_matrix("head_angles", ang))
     return path
 
 
