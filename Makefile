@@ -9,6 +9,7 @@ DATA_DIR ?= ../shared/data
 export PFSLAM_DATA_DIR := $(if $(wildcard $(DATA_DIR)),$(abspath $(DATA_DIR)),)
 # Generated (simulated) data sets: git-ignored, cached by content.
 SIM_DIR ?= build/sim
+export PFSLAM_SIM_DIR := $(abspath $(SIM_DIR))
 DATASETS := data_0 data_1 data_2 data_3 data_4
 export MPLBACKEND := Agg
 

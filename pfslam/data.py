@@ -53,3 +53,21 @@ def dataset_index(dataset: str) -> int:
     if not 0 <= k <= 4:
         raise ValueError(f"data set names are data_0 ... data_4, got {dataset!r}")
     return k
+
+
+SIM_ENV = "PFSLAM_SIM_DIR"
+
+
+def sim_dir(explicit: str | os.PathLike[str] | None = None) -> Path:
+    """The folder of generated (simulated) data sets.
+
+    ``explicit`` if given, else ``$PFSLAM_SIM_DIR`` (``make`` sets it to ``build/sim`` in the
+    repository), else ``~/.cache/pfslam/sim``. Data sets there are cheap to regenerate and cached by
+    content, so a notebook can always call ``pfslam.sim.make.simulate(dataset, sim_dir())`` first.
+    """
+    if explicit is not None:
+        return Path(explicit)
+    env = os.environ.get(SIM_ENV)
+    if env:
+        return Path(env)
+    return Path.home() / ".cache" / "pfslam" / "sim"
