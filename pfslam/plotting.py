@@ -52,6 +52,7 @@ def plot_slam_map(
     truth: ArrayLike | None = None,
     ax: Axes | None = None,
     title: str | None = None,
+    crop_margin_m: float | None = 1.0,
 ) -> Figure:
     """The study's figure: the log-odds map in gray with the estimated trajectory in green.
 
@@ -68,6 +69,9 @@ def plot_slam_map(
         The true path, cyan.
     ax : Axes, optional
     title : str, optional
+    crop_margin_m : float or None
+        Show only the mapped cells (log-odds ≠ 0) and the paths, plus this margin; ``None`` shows the
+        whole grid (which grows in chunks and is mostly unknown).
 
     Returns
     -------
@@ -94,6 +98,14 @@ def plot_slam_map(
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
     x0, x1, y0, y1 = grid.extent
+    if crop_margin_m is not None:
+        xy = [grid.cell_to_world(np.argwhere(lo != 0))]
+        xy += [np.asarray(p, dtype=np.float64)[:, :2] for p in (track, dead_reckoning, truth) if p is not None]
+        pts = np.concatenate(xy)
+        if len(pts):
+            lo_xy, hi_xy = pts.min(axis=0) - crop_margin_m, pts.max(axis=0) + crop_margin_m
+            x0, y0 = max(x0, lo_xy[0]), max(y0, lo_xy[1])
+            x1, y1 = min(x1, hi_xy[0]), min(y1, hi_xy[1])
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     if title is not None:
@@ -163,4 +175,56 @@ def plot_neff(result: Any, ax: Axes | None = None) -> Figure:
     ax.set_ylabel("$N_{eff}$ / N")
     ax.set_ylim(0.0, 1.05)
     ax.legend(loc="upper right", fontsize="small")
+    return fig
+
+
+def plot_overview(
+    truth: Any,
+    dead_reckoning: ArrayLike | None = None,
+    segments_m: ArrayLike | None = None,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """A simulated data set at a glance: the true occupancy grid, the true path and dead reckoning.
+
+    Parameters
+    ----------
+    truth : pfslam.sim.truth.Truth
+        Occupied cells light gray, those seen by the lidar dark gray, the true path cyan.
+    dead_reckoning : (K, 2+) array_like of float, optional
+        The integrated odometry (map frame), red dashed.
+    segments_m : (S, 4) array_like of float, optional
+        Wall segments ``[x0, y0, x1, y1]`` in the map frame, drawn as thin black lines.
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Figure
+    """
+    grid: GridSpec = truth.grid
+    fig, ax = _axes(ax, figsize=(9.0, 7.0))
+    img = np.ones(grid.shape)
+    img[truth.occupied] = 0.75
+    img[truth.observed] = 0.35
+    ax.imshow(img, origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest")
+    if segments_m is not None:
+        s = np.asarray(segments_m, dtype=np.float64).reshape(-1, 4)
+        xs = np.stack([s[:, 0], s[:, 2], np.full(len(s), np.nan)], axis=1).ravel()
+        ys = np.stack([s[:, 1], s[:, 3], np.full(len(s), np.nan)], axis=1).ravel()
+        ax.plot(xs, ys, "-", color="black", lw=0.5)
+    p = np.asarray(truth.pose, dtype=np.float64)
+    ax.plot(p[:, 0], p[:, 1], "-", color=TRUTH_COLOUR, lw=1.0, label="true path")
+    if dead_reckoning is not None:
+        d = np.asarray(dead_reckoning, dtype=np.float64)
+        ax.plot(d[:, 0], d[:, 1], "--", color=DEAD_RECKONING_COLOUR, lw=1.0, label="dead reckoning")
+        ax.plot(d[-1, 0], d[-1, 1], "x", color=DEAD_RECKONING_COLOUR)
+    ax.plot(p[0, 0], p[0, 1], "o", color="black", ms=4, label="start")
+    ax.plot(p[-1, 0], p[-1, 1], "x", color=TRUTH_COLOUR)
+    ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("x (m), map frame")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    if title is not None:
+        ax.set_title(title)
     return fig

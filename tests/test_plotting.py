@@ -49,6 +49,18 @@ def test_map_overlays_paths_with_a_legend():
     assert est_line.get_color() == TRACK_COLOUR
     assert np.allclose(est_line.get_xydata(), track[:, :2])
     assert ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+    # an unknown map: the view is cropped to the paths plus 1 m
+    assert ax.get_xlim() == (-1.0, 2.0) and ax.get_ylim() == pytest.approx((-1.0, 1.55))
+    whole = plot_slam_map(np.zeros(grid.shape), grid, track=track, crop_margin_m=None).axes[0]
+    assert whole.get_xlim() == (-2.0, 2.0)
+
+
+def test_map_view_crops_to_mapped_cells():
+    grid = GridSpec(1.0, -10.0, -10.0, 20, 20)
+    lo = np.zeros(grid.shape)
+    lo[10, 10] = 3.0  # the cell [0, 1) × [0, 1)
+    ax = plot_slam_map(lo, grid, crop_margin_m=0.5).axes[0]
+    assert ax.get_xlim() == (0.0, 1.0) and ax.get_ylim() == (0.0, 1.0)
 
 
 def test_map_into_given_axes_and_shape_check():
