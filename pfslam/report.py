@@ -1,0 +1,587 @@
+"""The book and the report: execute the chapter notebooks with papermill, gather their figures, build.
+
+The book's sources are clean notebooks in ``notebooks/`` (no outputs). Nothing executes at book-build
+time: this module executes every chapter first, then Jupyter Book renders the executed copies with
+execution off. The flow::
+
+    notebooks/<chapter>.ipynb                      clean source with a ``parameters`` cell
+      --papermill (default data set)-->  build/executed/<chapter>.ipynb       + <chapter>/figures, metrics.json
+      --copy-->                          book/_generated/<chapter>.ipynb      (what _toc.yml points at)
+      --papermill (each report data set)--> build/executed/report/<dataset>/<chapter>.ipynb + figures
+      --gather-->                        book/_generated/report/...           one page per data set + summary
+    jupyter-book build book -W -n --keep-going  ->  book/_build/html
+
+Inside a chapter, two helpers record what the report and the reproduction test compare::
+
+    from pfslam.report import save_figure, record_metric
+    save_figure(fig, "cumulative_weights")      # PNG at a fixed DPI, into $PFSLAM_REPORT_DIR/figures/
+    record_metric("neff_skewed", n_eff)         # into $PFSLAM_REPORT_DIR/metrics.json
+
+Both do nothing when ``$PFSLAM_REPORT_DIR`` is unset (a person exploring the notebook in Jupyter).
+
+A chapter says where it belongs in notebook metadata (``metadata.pfslam``, all optional)::
+
+    {"report_datasets": ["data_0", "data_1"],   # executed once per data set for the report pages
+     "requires_data": "freiburg"}               # a folder under $PFSLAM_DATA_DIR; without it the
+                                                # chapter is replaced by a page saying how to get it
+
+Command line (``make book``, ``make report``, ``make references`` call it)::
+
+    python -m pfslam.report book         # execute chapters on their defaults, build the book
+    python -m pfslam.report report       # ... and every report data set
+    python -m pfslam.report references   # re-execute and overwrite tests/references/ on purpose
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+REPORT_DIR_ENV = "PFSLAM_REPORT_DIR"
+"""Environment variable naming the folder where :func:`save_figure` and :func:`record_metric` write."""
+
+FIGURE_DPI = 72
+"""Fixed resolution of saved figures, so that the same figure gives the same pixels everywhere."""
+
+FIGURE_RMS_TOL = 2.0
+"""Default tolerance of the figure comparison: RMS of the pixel difference, on a 0–255 scale."""
+
+METRIC_RTOL = 1e-6
+METRIC_ATOL = 1e-9
+"""Default metric tolerance, ``|new - ref| <= atol + rtol * |ref|``; a reference may state its own."""
+
+INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
+
+_NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
+
+REPO = Path(__file__).resolve().parent.parent
+"""The repository (for the command line; functions take explicit paths)."""
+
+
+# ----------------------------------------------------------------------------------------------------
+# In the notebooks: figures and metrics
+
+
+def output_dir() -> Path | None:
+    """The folder given by ``$PFSLAM_REPORT_DIR``, or ``None`` when unset (nothing is recorded)."""
+    value = os.environ.get(REPORT_DIR_ENV)
+    return Path(value) if value else None
+
+
+def _check_name(name: str) -> str:
+    if not _NAME.match(name):
+        raise ValueError(f"figure and metric names are lower-case [a-z0-9_-], got {name!r}")
+    return name
+
+
+def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
+    """Save a matplotlib figure as ``<out>/figures/<name>.png`` at :data:`FIGURE_DPI`.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    name : str
+        Lower-case ``[a-z0-9_-]``; unique within a chapter (the reference image is ``<name>.png``).
+    out_dir : path, optional
+        Folder to write into; default ``$PFSLAM_REPORT_DIR``. When neither is set nothing is written.
+
+    Returns
+    -------
+    Path or None
+        The PNG written, or ``None`` when there is no output folder.
+    """
+    _check_name(name)
+    root = Path(out_dir) if out_dir is not None else output_dir()
+    if root is None:
+        return None
+    path = root / "figures" / f"{name}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # no Software/date metadata: the same figure gives the same bytes
+    fig.savefig(path, dpi=FIGURE_DPI, format="png", metadata={"Software": None})
+    return path
+
+
+def record_metric(name: str, value: float, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
+    """Record one finite number as ``metrics.json[name]`` in ``<out>`` (default ``$PFSLAM_REPORT_DIR``).
+
+    Returns the JSON file written, or ``None`` when there is no output folder.
+
+    >>> import tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> _ = record_metric("neff", 12.5, d); _ = record_metric("n", 3, d)
+    >>> load_metrics(d)
+    {'n': 3.0, 'neff': 12.5}
+    """
+    _check_name(name)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"metric {name!r} must be finite, got {value!r}")
+    root = Path(out_dir) if out_dir is not None else output_dir()
+    if root is None:
+        return None
+    root.mkdir(parents=True, exist_ok=True)
+    metrics = load_metrics(root)
+    metrics[name] = v
+    path = root / "metrics.json"
+    path.write_text(json.dumps(dict(sorted(metrics.items())), indent=2) + "\n")
+    return path
+
+
+def load_metrics(out_dir: str | os.PathLike[str]) -> dict[str, float]:
+    """The metrics recorded in ``<out_dir>/metrics.json`` (empty when there is none)."""
+    path = Path(out_dir) / "metrics.json"
+    if not path.exists():
+        return {}
+    doc = json.loads(path.read_text())
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected a JSON object of name: number")
+    return {str(k): float(v) for k, v in sorted(doc.items())}
+
+
+# ----------------------------------------------------------------------------------------------------
+# Comparing with references
+
+
+def compare_figure(expected: str | os.PathLike[str], actual: str | os.PathLike[str], tol: float = FIGURE_RMS_TOL) -> str | None:
+    """Compare two PNGs; ``None`` when the RMS difference is within ``tol``, else a message.
+
+    The message names both files and the diff image written beside ``actual``
+    (``<actual>-failed-diff.png``), or says that the sizes differ.
+    """
+    from matplotlib.testing.compare import compare_images
+    from matplotlib.testing.exceptions import ImageComparisonFailure
+
+    try:
+        result = compare_images(str(expected), str(actual), tol, in_decorator=True)
+    except ImageComparisonFailure as err:  # raised for a size mismatch
+        return f"{actual} differs from {expected}: {err}"
+    if result is None:
+        return None
+    return f"{actual} differs from {expected}: RMS {result['rms']:.3f} > {tol} (diff image: {result['diff']})"
+
+
+@dataclass(frozen=True)
+class MetricReference:
+    """A reference value with its tolerance: ``|new - value| <= atol + rtol * |value|``."""
+
+    value: float
+    rtol: float = METRIC_RTOL
+    atol: float = METRIC_ATOL
+
+    def check(self, name: str, new: float) -> str | None:
+        """``None`` when ``new`` is within tolerance, else a message naming the metric."""
+        bound = self.atol + self.rtol * abs(self.value)
+        if abs(new - self.value) <= bound:
+            return None
+        return f"metric {name!r}: {new!r} differs from reference {self.value!r} by {abs(new - self.value):.3g} > {bound:.3g}"
+
+
+def load_metric_references(path: str | os.PathLike[str]) -> dict[str, MetricReference]:
+    """Read ``{name: {"value": v, "rtol": r, "atol": a}}`` (tolerances optional)."""
+    p = Path(path)
+    if not p.exists():
+        return {}
+    doc = json.loads(p.read_text())
+    out = {}
+    for name, entry in doc.items():
+        if not isinstance(entry, dict) or "value" not in entry:
+            raise ValueError(f"{p}: entry {name!r} must be an object with a 'value'")
+        out[name] = MetricReference(float(entry["value"]), float(entry.get("rtol", METRIC_RTOL)), float(entry.get("atol", METRIC_ATOL)))
+    return out
+
+
+def compare_run(run_dir: str | os.PathLike[str], reference_dir: str | os.PathLike[str], tol: float = FIGURE_RMS_TOL) -> list[str]:
+    """Every difference between one execution's figures/metrics and its references (empty: all match).
+
+    ``run_dir`` holds ``figures/*.png`` and ``metrics.json`` as written by :func:`save_figure` and
+    :func:`record_metric`; ``reference_dir`` holds the same names plus tolerances in ``metrics.json``.
+    Missing and extra figures or metrics are differences too.
+    """
+    run, ref = Path(run_dir), Path(reference_dir)
+    problems: list[str] = []
+    new_figs = {p.stem: p for p in sorted((run / "figures").glob("*.png"))}
+    ref_figs = {p.stem: p for p in sorted(ref.glob("*.png")) if not p.stem.endswith("-failed-diff")}
+    for name in sorted(ref_figs.keys() - new_figs.keys()):
+        problems.append(f"figure {name!r} is in {ref} but the notebook no longer saves it")
+    for name in sorted(new_figs.keys() - ref_figs.keys()):
+        problems.append(f"figure {name!r} has no reference in {ref} (run `make references`)")
+    for name in sorted(new_figs.keys() & ref_figs.keys()):
+        msg = compare_figure(ref_figs[name], new_figs[name], tol)
+        if msg is not None:
+            problems.append(msg)
+    new_metrics = load_metrics(run)
+    ref_metrics = load_metric_references(ref / "metrics.json")
+    for name in sorted(ref_metrics.keys() - new_metrics.keys()):
+        problems.append(f"metric {name!r} is in {ref / 'metrics.json'} but was not recorded")
+    for name in sorted(new_metrics.keys() - ref_metrics.keys()):
+        problems.append(f"metric {name!r} has no reference in {ref / 'metrics.json'} (run `make references`)")
+    for name in sorted(new_metrics.keys() & ref_metrics.keys()):
+        msg = ref_metrics[name].check(name, new_metrics[name])
+        if msg is not None:
+            problems.append(msg)
+    return problems
+
+
+def write_references(run_dir: str | os.PathLike[str], reference_dir: str | os.PathLike[str]) -> None:
+    """Overwrite ``reference_dir`` with one execution's figures and metrics, keeping stated tolerances."""
+    run, ref = Path(run_dir), Path(reference_dir)
+    old = load_metric_references(ref / "metrics.json")
+    if ref.exists():
+        shutil.rmtree(ref)
+    ref.mkdir(parents=True)
+    for png in sorted((run / "figures").glob("*.png")):
+        shutil.copy2(png, ref / png.name)
+    metrics = load_metrics(run)
+    if metrics:
+        doc = {}
+        for name, value in metrics.items():
+            prev = old.get(name, MetricReference(value))
+            doc[name] = {"value": value, "rtol": prev.rtol, "atol": prev.atol}
+        (ref / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+
+
+# ----------------------------------------------------------------------------------------------------
+# Chapters and their execution
+
+
+@dataclass(frozen=True)
+class Chapter:
+    """One book chapter: its clean source notebook and what its metadata says about the report."""
+
+    name: str
+    source: Path
+    report_datasets: tuple[str, ...] = ()
+    requires_data: str | None = None
+    title: str = ""
+
+    @classmethod
+    def from_notebook(cls, source: str | os.PathLike[str]) -> Chapter:
+        """Read ``metadata.pfslam`` and the first heading of a notebook (clear errors for bad fields)."""
+        path = Path(source)
+        nb = json.loads(path.read_text())
+        meta = nb.get("metadata", {}).get("pfslam", {})
+        if not isinstance(meta, dict):
+            raise ValueError(f"{path}: metadata.pfslam must be an object")
+        datasets = meta.get("report_datasets", [])
+        if not isinstance(datasets, list) or not all(isinstance(d, str) and _NAME.match(d) for d in datasets):
+            raise ValueError(f"{path}: metadata.pfslam.report_datasets must be a list of names, got {datasets!r}")
+        requires = meta.get("requires_data")
+        if requires is not None and not isinstance(requires, str):
+            raise ValueError(f"{path}: metadata.pfslam.requires_data must be a folder name, got {requires!r}")
+        title = path.stem
+        for cell in nb.get("cells", []):
+            if cell.get("cell_type") == "markdown":
+                text = "".join(cell.get("source", []))
+                m = re.search(r"^#\s+(.+)$", text, flags=re.M)
+                if m:
+                    title = m.group(1).strip()
+                    break
+        return cls(path.stem, path, tuple(datasets), requires, title)
+
+
+def toc_chapters(book_dir: str | os.PathLike[str]) -> list[str]:
+    """Names of the chapters that ``_toc.yml`` takes from ``_generated/<name>`` (one per notebook)."""
+    import yaml
+
+    toc_path = Path(book_dir) / "_toc.yml"
+    toc = yaml.safe_load(toc_path.read_text())
+    names: list[str] = []
+
+    def walk(node: Any) -> None:
+        if isinstance(node, dict):
+            f = node.get("file")
+            if isinstance(f, str) and f.startswith("_generated/") and f.count("/") == 1:
+                names.append(f.split("/", 1)[1])
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+
+    walk(toc)
+    return names
+
+
+def execute(
+    chapter: Chapter,
+    out_notebook: str | os.PathLike[str],
+    report_dir: str | os.PathLike[str],
+    parameters: Mapping[str, Any] | None = None,
+    timeout_s: float = 1200.0,
+) -> Path:
+    """Execute one chapter with papermill; figures and metrics go to ``report_dir``.
+
+    The kernel runs in ``report_dir`` with ``$PFSLAM_REPORT_DIR=report_dir`` and matplotlib's inline
+    backend (``make`` exports ``MPLBACKEND=Agg``, which would show no figure in a notebook; the inline
+    backend renders with Agg too, so saved figures are the same). Widget state is stored in the executed notebook's metadata
+    (``metadata.widgets``), so that the static HTML can render the explorers.
+    """
+    import papermill
+
+    out = Path(out_notebook)
+    rep = Path(report_dir)
+    if rep.exists():
+        shutil.rmtree(rep)  # figures of an earlier run must not survive into this one
+    rep.mkdir(parents=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with _environ({REPORT_DIR_ENV: str(rep.resolve()), "MPLBACKEND": INLINE_BACKEND}):
+        papermill.execute_notebook(
+            str(chapter.source),
+            str(out),
+            parameters=dict(parameters or {}),
+            kernel_name="python3",
+            cwd=str(rep),
+            progress_bar=False,
+            execution_timeout=timeout_s,
+            store_widget_state=True,
+        )
+    return out
+
+
+@contextmanager
+def _environ(values: Mapping[str, str]) -> Iterator[None]:
+    old = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+@dataclass
+class Layout:
+    """Where everything lives, relative to the repository (explicit, never the current folder)."""
+
+    repo: Path
+    notebooks: Path = field(init=False)
+    book: Path = field(init=False)
+    generated: Path = field(init=False)
+    executed: Path = field(init=False)
+    html: Path = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.notebooks = self.repo / "notebooks"
+        self.book = self.repo / "book"
+        self.generated = self.book / "_generated"
+        self.executed = self.repo / "build" / "executed"
+        self.html = self.book / "_build" / "html"
+
+    def chapter(self, name: str) -> Chapter:
+        source = self.notebooks / f"{name}.ipynb"
+        if not source.exists():
+            raise FileNotFoundError(f"{self.book / '_toc.yml'} lists _generated/{name}, but {source} does not exist")
+        return Chapter.from_notebook(source)
+
+
+def _missing_data(chapter: Chapter) -> Path | None:
+    """The absent data folder a chapter needs, or ``None`` when it can run."""
+    from .data import data_dir
+
+    if chapter.requires_data is None:
+        return None
+    root = data_dir()
+    if root is not None and (root / chapter.requires_data).exists():
+        return None
+    return Path("$PFSLAM_DATA_DIR") / chapter.requires_data if root is None else root / chapter.requires_data
+
+
+def _no_data_page(chapter: Chapter, missing: Path) -> str:
+    return (
+        f"# {chapter.title}\n\n"
+        f"```{{admonition}} This chapter needs real data\n:class: warning\n"
+        f"It was not built because `{missing}` was not found. Put the data there (see the README, section\n"
+        f"*Data*) and rebuild with `make report DATA_DIR=/path/to/data`.\n```\n"
+    )
+
+
+# matplotlib's to_jshtml() player links Font Awesome 4 from a CDN for its button icons; the book's
+# theme already ships Font Awesome (as a script that draws `<i class="fa fa-play">` icons offline)
+_KNOWN_REMOTE = re.compile(r'<link[^>]*href="https://maxcdn\.bootstrapcdn\.com/font-awesome/[^"]*"[^>]*>\s*')
+_REMOTE_RESOURCE = re.compile(r'<(?:script|link|img|iframe|source|video|audio|embed)\b[^>]*?(?:src|href)\s*=\s*["\']?(?:https?:)?//', re.I)
+
+
+def make_offline(notebook: str | os.PathLike[str]) -> int:
+    """Strip known CDN links from the HTML outputs of an executed notebook, in place.
+
+    Returns the number of links removed. Raises ``ValueError`` naming the notebook and cell when an
+    output still loads anything remote (the book must work from ``file://`` with no network).
+    """
+    import nbformat
+
+    path = Path(notebook)
+    nb = nbformat.read(path, as_version=4)
+    removed = 0
+    for i, cell in enumerate(nb.cells):
+        for output in cell.get("outputs", []):
+            data = output.get("data", {})
+            html = data.get("text/html")
+            if html is None:
+                continue
+            text = "".join(html) if isinstance(html, list) else html
+            text, n = _KNOWN_REMOTE.subn("", text)
+            removed += n
+            m = _REMOTE_RESOURCE.search(text)
+            if m:
+                raise ValueError(f"{path}: cell {i} has an HTML output that loads a remote resource: {m.group(0)!r}...")
+            data["text/html"] = text
+    nbformat.write(nb, path)
+    return removed
+
+
+def execute_book_chapters(layout: Layout, log: Any = print) -> dict[str, float]:
+    """Execute every toc chapter on its defaults into ``build/executed`` and copy it to ``_generated``.
+
+    Returns the execution time of each chapter, seconds.
+    """
+    layout.generated.mkdir(parents=True, exist_ok=True)
+    times = {}
+    for name in toc_chapters(layout.book):
+        chapter = layout.chapter(name)
+        for stale in layout.generated.glob(f"{name}.*"):
+            stale.unlink()
+        missing = _missing_data(chapter)
+        if missing is not None:
+            log(f"[report] {name}: needs {missing}; writing a page that says how to get it")
+            (layout.generated / f"{name}.md").write_text(_no_data_page(chapter, missing))
+            continue
+        t0 = time.perf_counter()
+        out = execute(chapter, layout.executed / f"{name}.ipynb", layout.executed / name)
+        times[name] = time.perf_counter() - t0
+        log(f"[report] executed {name} in {times[name]:.1f} s")
+        make_offline(out)
+        shutil.copy2(out, layout.generated / f"{name}.ipynb")
+    return times
+
+
+def execute_report(layout: Layout, log: Any = print) -> dict[str, dict[str, Path]]:
+    """Execute each chapter once per report data set; ``{dataset: {chapter: report dir}}``."""
+    runs: dict[str, dict[str, Path]] = {}
+    for name in toc_chapters(layout.book):
+        chapter = layout.chapter(name)
+        if _missing_data(chapter) is not None:
+            continue
+        for dataset in chapter.report_datasets:
+            root = layout.executed / "report" / dataset
+            t0 = time.perf_counter()
+            execute(chapter, root / f"{name}.ipynb", root / name, parameters={"dataset": dataset})
+            log(f"[report] executed {name} on {dataset} in {time.perf_counter() - t0:.1f} s")
+            runs.setdefault(dataset, {})[name] = root / name
+    return runs
+
+
+def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | None) -> None:
+    """Write ``_generated/report/index.md`` (summary) and one page per data set under ``data/``.
+
+    ``runs=None`` (``make book``) writes a summary that says the report was not run.
+    """
+    report = layout.generated / "report"
+    if report.exists():
+        shutil.rmtree(report)
+    (report / "data").mkdir(parents=True)
+    lines = ["# Report", ""]
+    if runs is None:
+        lines += ["This build ran every chapter on its default data set only. `make report` executes the",
+                  "chapters once per data set and fills this part of the book with one page per data set.", ""]
+        (report / "data" / "not-run.md").write_text("# Data sets\n\nNot run in this build: use `make report`.\n")
+        (report / "index.md").write_text("\n".join(lines))
+        return
+    chapters = {name: layout.chapter(name) for name in toc_chapters(layout.book)}
+    lines += ["Every figure below was regenerated by executing the chapter notebooks with papermill on each",
+              "data set. The tables gather the metrics that the chapters recorded.", ""]
+    # summary: one table per chapter, a row per data set
+    for name, chapter in chapters.items():
+        per_ds = {ds: load_metrics(d[name]) for ds, d in runs.items() if name in d}
+        if not per_ds:
+            continue
+        keys = sorted({k for m in per_ds.values() for k in m})
+        lines += [f"## {chapter.title}", ""]
+        if keys:
+            lines += ["| data set | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
+            for ds, m in per_ds.items():
+                lines.append(f"| [{ds}](data/{ds}.md) | " + " | ".join(_fmt(m.get(k)) for k in keys) + " |")
+            lines.append("")
+    missing = [c for c in chapters.values() if c.requires_data is not None and _missing_data(c) is not None]
+    for chapter in missing:
+        lines += [f"```{{admonition}} {chapter.title}: real data not found",
+                  f":class: warning\nPut the data at `{_missing_data(chapter)}` and run `make report DATA_DIR=/path/to/data`.\n```", ""]
+    (report / "index.md").write_text("\n".join(lines))
+    if not runs:
+        (report / "data" / "not-run.md").write_text("# Data sets\n\nNo chapter declares report data sets yet.\n")
+    for ds, chapter_dirs in runs.items():
+        page = [f"# {ds}", ""]
+        for name, run_dir in chapter_dirs.items():
+            page += [f"## {chapters[name].title}", ""]
+            figs = sorted((run_dir / "figures").glob("*.png"))
+            (report / "data" / ds).mkdir(exist_ok=True)
+            for png in figs:
+                target = report / "data" / ds / f"{name}--{png.name}"
+                shutil.copy2(png, target)
+                page += [f"```{{figure}} {ds}/{target.name}", f":alt: {png.stem}", "", f"{png.stem} ({name})", "```", ""]
+            metrics = load_metrics(run_dir)
+            if metrics:
+                page += ["| metric | value |", "|---|---|"] + [f"| {k} | {_fmt(v)} |" for k, v in metrics.items()] + [""]
+        (report / "data" / f"{ds}.md").write_text("\n".join(page))
+
+
+def _fmt(v: float | None) -> str:
+    return "—" if v is None else f"{v:.4g}"
+
+
+def build_html(layout: Layout) -> None:
+    """Jupyter Book 1 build of ``book/`` with warnings as errors; nothing is executed here."""
+    vendor = layout.book / "_vendor"
+    if not (vendor / "html-manager" / "embed.js").exists() or not (vendor / "mathjax" / "tex-mml-chtml.js").exists():
+        raise FileNotFoundError(f"{vendor} is not filled: run `make vendor` (npm ci + scripts/vendor_book.py)")
+    jb = Path(sys.executable).parent / "jupyter-book"
+    cmd = [str(jb), "build", str(layout.book), "--builder", "html", "-W", "-n", "--keep-going", "--all"]
+    subprocess.run(cmd, check=True)
+
+
+# ----------------------------------------------------------------------------------------------------
+# Command line
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m pfslam.report {book,report,references}``."""
+    parser = argparse.ArgumentParser(prog="python -m pfslam.report", description=__doc__.split("\n")[0])
+    parser.add_argument("what", choices=["book", "report", "references", "execute"],
+                        help="book: chapters on defaults + build; report: also every data set; "
+                             "references: overwrite tests/references; execute: chapters only, no build")
+    parser.add_argument("--repo", type=Path, default=REPO, help="repository root (default: this checkout)")
+    args = parser.parse_args(argv)
+    layout = Layout(args.repo.resolve())
+    t0 = time.perf_counter()
+    times = execute_book_chapters(layout)
+    if args.what == "references":
+        for name in times:
+            write_references(layout.executed / name, layout.repo / "tests" / "references" / name)
+            print(f"[report] wrote tests/references/{name}")
+        return 0
+    runs = execute_report(layout) if args.what == "report" else None
+    write_report_pages(layout, runs)
+    t1 = time.perf_counter()
+    if args.what != "execute":
+        build_html(layout)
+    t2 = time.perf_counter()
+    print(f"[report] executed in {t1 - t0:.1f} s, built HTML in {t2 - t1:.1f} s: {layout.html / 'index.html'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

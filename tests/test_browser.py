@@ -1,0 +1,156 @@
+"""The built book in a real browser: headless Chromium opens every page from file:// with no network.
+
+Checks, on each page: no request failed and none went anywhere but ``file:``/``data:``/``blob:``;
+no JavaScript error; math rendered by MathJax; every image decoded; ipywidgets rendered from their
+saved state; the animation player's controls present. A screenshot of each page goes to
+``build/screenshots/`` for a person to look at. Search is checked on ``search.html``.
+
+Needs the built book (``make book``; ``make test`` builds it first) and ``/usr/bin/chromium``
+(Debian package ``chromium``): skipped with the reason when absent, failed under CI.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+HTML = REPO / "book" / "_build" / "html"
+SCREENSHOTS = REPO / "build" / "screenshots"
+CHROMIUM = Path(os.environ.get("PFSLAM_CHROMIUM", "/usr/bin/chromium"))
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run"]
+LOCAL_SCHEMES = ("file:", "data:", "blob:", "about:")
+
+pytestmark = [pytest.mark.book, pytest.mark.slow]
+
+
+def _under_ci() -> bool:
+    return os.environ.get("CI", "").lower() in {"1", "true", "yes"}
+
+
+def _need(ok: bool, why: str) -> None:
+    if not ok:
+        if _under_ci():
+            pytest.fail(why + " — CI must build the book and install chromium (.ci/run)")
+        pytest.skip(why)
+
+
+def _pages() -> list[Path]:
+    """Every content page of the built book (not the generated index, search or redirect pages)."""
+    if not HTML.exists():
+        return []
+    skip = {"genindex.html", "search.html", "index.html"}
+    return sorted(p for p in HTML.rglob("*.html") if p.name not in skip and "_static" not in p.parts)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    _need((HTML / "index.html").exists(), f"the book is not built ({HTML / 'index.html'} missing; run `make book`)")
+    _need(CHROMIUM.exists(), f"{CHROMIUM} not found (apt-get install chromium)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        yield b
+        b.close()
+
+
+class PageLog:
+    """What a page asked for and what went wrong while it loaded."""
+
+    def __init__(self, page: Any) -> None:
+        self.remote: list[str] = []
+        self.failed: list[str] = []
+        self.errors: list[str] = []
+        page.on("request", self._request)
+        page.on("requestfailed", lambda r: self.failed.append(f"{r.url} ({r.failure})"))
+        page.on("pageerror", lambda e: self.errors.append(str(e)))
+        page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+
+    def _request(self, request: Any) -> None:
+        if not request.url.startswith(LOCAL_SCHEMES):
+            self.remote.append(request.url)
+
+
+def _open(browser: Any, url: str) -> tuple[Any, Any, PageLog]:
+    context = browser.new_context(viewport={"width": 1280, "height": 900}, offline=True)
+    # belt and braces: abort anything not local, so that the test never depends on the network
+    context.route(re.compile(r"^(https?|wss?|ftp)://"), lambda route: route.abort())
+    page = context.new_page()
+    log = PageLog(page)
+    page.goto(url, wait_until="load")
+    page.wait_for_load_state("networkidle")
+    return context, page, log
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _fresh_screenshots() -> None:
+    if SCREENSHOTS.exists():
+        shutil.rmtree(SCREENSHOTS)
+    SCREENSHOTS.mkdir(parents=True)
+
+
+def _screenshot_name(page_path: Path) -> str:
+    return "--".join(page_path.relative_to(HTML).with_suffix(".png").parts)
+
+
+@pytest.mark.parametrize("page_path", _pages(), ids=lambda p: str(p.relative_to(HTML)))
+def test_page_renders_offline(browser: Any, page_path: Path) -> None:
+    source = page_path.read_text()
+    context, page, log = _open(browser, page_path.as_uri())
+    try:
+        if "math notranslate" in source:
+            page.wait_for_function("() => window.MathJax && MathJax.startup && MathJax.startup.promise")
+            page.evaluate("() => MathJax.startup.promise")
+            assert page.locator("mjx-container").count() > 0, "MathJax rendered no math"
+            assert page.locator("mjx-merror").count() == 0, "MathJax reports a TeX error"
+        if "application/vnd.jupyter.widget-view+json" in source:
+            page.wait_for_selector(".jupyter-widgets.widget-slider, .jupyter-widgets .widget-slider", timeout=20_000)
+            page.wait_for_function("() => !document.body.innerText.includes('Loading widget')")
+            n_views = source.count('type="application/vnd.jupyter.widget-view+json"')
+            assert page.locator(".jupyter-widgets.widget-vbox, .widget-vbox").count() >= n_views
+            # the explorer's saved output (its figure) is shown
+            assert page.locator(".jupyter-widgets-output-area img, .widget-output img").count() >= 1
+        if 'class="animation"' in source:
+            for title in ("Play", "Pause", "Next frame", "Previous frame", "Last frame", "First frame"):
+                assert page.locator(f".anim-buttons button[title='{title}']").count() >= 1, f"no {title!r} button"
+        page.wait_for_function("() => [...document.images].every(i => i.complete)")
+        broken = page.evaluate("() => [...document.images].filter(i => !(i.naturalWidth > 0)).map(i => i.src.slice(0, 80))")
+        assert broken == [], f"images that did not decode: {broken}"
+        page.screenshot(path=str(SCREENSHOTS / _screenshot_name(page_path)), full_page=True)
+    finally:
+        context.close()
+    assert log.remote == [], f"requests to non-file URLs: {log.remote}"
+    assert log.failed == [], f"failed requests: {log.failed}"
+    assert log.errors == [], f"JavaScript errors: {log.errors}"
+
+
+def test_index_and_search(browser: Any) -> None:
+    """index.html leads to the intro, and the offline search finds a chapter."""
+    context, page, log = _open(browser, (HTML / "index.html").as_uri())
+    try:
+        page.wait_for_url(re.compile(r"intro\.html$"))
+        page.goto((HTML / "search.html").as_uri() + "?q=stratified", wait_until="load")
+        page.wait_for_selector("#search-results li", timeout=20_000)
+        results = page.locator("#search-results li").all_inner_texts()
+        page.screenshot(path=str(SCREENSHOTS / "search.png"), full_page=True)
+    finally:
+        context.close()
+    assert any("Resampling" in r for r in results), results
+    assert log.remote == [] and log.failed == [] and log.errors == [], (log.remote, log.failed, log.errors)
+
+
+def test_every_chapter_has_a_page() -> None:
+    """Every chapter in _toc.yml was built (the parametrized tests above cover what was built)."""
+    from pfslam.report import toc_chapters
+
+    _need(HTML.exists(), "the book is not built (run `make book`)")
+    built = {p.stem for p in _pages()}
+    assert set(toc_chapters(REPO / "book")) <= built
