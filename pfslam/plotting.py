@@ -82,7 +82,7 @@ def plot_slam_map(
         raise ValueError(f"logodds has shape {lo.shape}, but its grid is {grid.shape}")
     fig, ax = _axes(ax)
     ax.imshow(
-        logodds_image(lo), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest"
+        logodds_image(lo), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0, interpolation="antialiased"
     )
     for path, colour, label, style in (
         (truth, TRUTH_COLOUR, "ground truth", "-"),

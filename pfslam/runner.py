@@ -194,7 +194,7 @@ def write_report(
     write_map_pgm_yaml(out / "map", result.logodds, result.grid)
     title = f"{log.name}: {m['particles']} particles" + (f", profile {profile}" if profile else "")
     plot_slam_map(result.logodds, result.grid, track=est, dead_reckoning=dr, truth=true_pose, title=title).savefig(
-        out / "map.png", dpi=150
+        out / "map.png", dpi=200
     )
     if len(result.update_scans):
         plot_neff(result).savefig(out / "neff.png", dpi=120)
