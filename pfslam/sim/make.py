@@ -1,0 +1,343 @@
+"""Make a simulated THOR data set: ``pfslam simulate --dataset data_K --out DIR [--seed S] [--joint-dir DIR]``.
+
+:func:`simulate` writes ``DIR/data_K/``:
+
+=====================  ==================================================================================
+``train_lidarK.mat``   the course's lidar file: 40 Hz scans, 1081 beams, drifting ``delta_pose``
+``train_jointK.mat``   the head motion the lidar was simulated with (the real recording, repaired, or a
+                       synthetic one), so that ``load_thor(lidar, joint)`` reproduces the simulation
+``truth.npz``          :class:`~pfslam.sim.truth.Truth`: true poses, occupancy grid, observed cells
+``world.json``         the world file, plus ``map_frame_in_world`` (the true pose at the first scan)
+``manifest.json``      seed, head-motion source and sha256, version, cache key, timings, scan count,
+                       dead-reckoning ATE
+``overview.png``       world, true path, dead-reckoning path
+=====================  ==================================================================================
+
+The pipeline: head motion → lidar stamps (40 Hz inside the joint recording) → joint angles at the scans
+→ walk (:mod:`~pfslam.sim.walk`) → map frame → 3-D ray casting (:mod:`~pfslam.sim.lidar`) → readings
+→ odometry (:mod:`~pfslam.sim.odometry`) → files. Every random stage has its own generator derived from
+``(seed, data set, stage)``, so the same seed gives byte-identical files. A data set whose manifest
+holds the same cache key (world file, seed, joint file, simulator version, length options) is not made
+again unless ``force``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import time
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..data import dataset_index, thor_joint_file
+from ..geometry import rot_z, se2_compose, se2_inverse, transform
+from ..logs.joints import joints_at
+from ..logs.log import ScanLog
+from ..logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, load_thor, read_joint_mat, write_joint_mat, write_lidar_mat
+from ..metrics import ate_rmse
+from ..robot import ThorHead
+from .head import synthetic_head_motion
+from .lidar import LidarNoise, SegmentGrid, cast_scans, mark_wall_hits, measure
+from .odometry import DriftDraw, OdometryErrors, integrate_delta_pose, simulate_odometry
+from .truth import Truth
+from .walk import WalkConfig, plan_walk, walk_poses
+from .world import WORLD_NAMES, World, load_world, rasterise, world_file_bytes
+
+F64 = NDArray[np.float64]
+
+#: Bump when the simulator's output changes for the same inputs (part of the cache key).
+SIM_VERSION = "1"
+SCAN_RATE_HZ = 40.0
+GRID_RESOLUTION_M = 0.05
+_STAGES = {"head": 1, "stamps": 2, "walk": 3, "lidar": 4, "odometry": 5}
+_MAT_HEADER_TEXT = b"MATLAB 5.0 MAT-file, Platform: pfslam, Created by: pfslam simulate"
+
+
+def _rng(seed: int | None, dataset: str, stage: str) -> np.random.Generator:
+    """An independent generator per stage; ``seed=None`` is nondeterministic."""
+    if seed is None:
+        return np.random.default_rng()
+    return np.random.default_rng([int(seed), dataset_index(dataset), _STAGES[stage]])
+
+
+def _pfslam_version() -> str:
+    try:
+        return metadata.version("pfslam")
+    except metadata.PackageNotFoundError:  # running from a source tree that is not installed
+        return "unknown"
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _fix_mat_header(path: Path) -> None:
+    """Replace the creation time in a MAT v5 header by a fixed text, so equal data give equal bytes."""
+    with open(path, "r+b") as f:
+        head = f.read(116)
+        if not head.startswith(b"MATLAB 5.0 MAT-file"):
+            raise ValueError(f"{path}: not a MAT v5 file")
+        f.seek(0)
+        f.write(_MAT_HEADER_TEXT.ljust(116, b" "))
+
+
+def cache_key(dataset: str, seed: int | None, joint_sha256: str | None, duration_s: float | None = None,
+              max_scans: int | None = None) -> str:
+    """Hex sha256 of everything the output depends on (``joint_sha256=None``: synthetic head motion)."""
+    doc = {
+        "world_sha256": hashlib.sha256(world_file_bytes(dataset)).hexdigest(),
+        "seed": seed,
+        "joint_sha256": joint_sha256 if joint_sha256 is not None else "synthetic",
+        "sim_version": SIM_VERSION,
+        "duration_s": duration_s,
+        "max_scans": max_scans,
+    }
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
+def lidar_stamps(ts_s: F64, rng: np.random.Generator, duration_s: float | None = None,
+                 max_scans: int | None = None) -> F64:
+    """Scan stamps at 40 Hz with ±0.5 ms jitter, inside the joint recording ``[ts_s[0], ts_s[-1]]``."""
+    t0 = float(ts_s[0]) + 1.0 / SCAN_RATE_HZ
+    t1 = float(ts_s[-1]) - 1e-3
+    if duration_s is not None:
+        t1 = min(t1, t0 + float(duration_s))
+    n = int(np.floor((t1 - t0) * SCAN_RATE_HZ)) + 1
+    if max_scans is not None:
+        n = min(n, int(max_scans))
+    if n < 2:
+        raise ValueError(f"the joint recording ({ts_s[-1] - ts_s[0]:.3f} s) is too short for two scans")
+    return t0 + np.arange(n) / SCAN_RATE_HZ + rng.uniform(-5e-4, 5e-4, n)
+
+
+def body_to_lidar_poses(pose_m: F64, joints_rad: F64, head: ThorHead) -> F64:
+    """``(K, 4, 4)`` ``T_map_lidar = T_map_body · T_body_lidar(neck yaw, head pitch)``; floor at ``z = 0``."""
+    z = np.full(len(pose_m), head.com_height_m)
+    T_map_body = transform(rot_z(pose_m[:, 2]), np.stack([pose_m[:, 0], pose_m[:, 1], z], axis=1))
+    return T_map_body @ head.T_body_lidar(joints_rad[:, 0], joints_rad[:, 1])
+
+
+def true_walk(dataset: str, stamps_s: F64, seed: int | None) -> tuple[World, F64, F64]:
+    """The walk of ``dataset`` at the scan stamps, in the map frame.
+
+    Returns
+    -------
+    world_m : World
+        The world in the map frame.
+    pose_m : (K, 3) ndarray of float64
+        True body poses in the map frame (row 0 is exactly ``[0, 0, 0]``).
+    frame : (3,) ndarray of float64
+        The map frame in the world frame (the true pose at the first scan).
+    """
+    world = load_world(dataset)
+    cfg = WalkConfig.from_dict(world.walk, where=f"{dataset}: walk")
+    rng_walk = _rng(seed, dataset, "walk")
+    t_rel = np.asarray(stamps_s, dtype=np.float64) - stamps_s[0]
+    plan = plan_walk(world.route_m, world.route_mode, float(t_rel[-1]) + 1.0, cfg, rng_walk)
+    pose_w = walk_poses(plan, t_rel, cfg, phase_rad=float(rng_walk.uniform(0, 2 * np.pi)))
+    frame = pose_w[0].copy()
+    pose_m = se2_compose(se2_inverse(frame), pose_w)
+    pose_m[0] = 0.0
+    return world.in_frame(frame), pose_m, frame
+
+
+def odometry(dataset: str, pose_m: F64, seed: int | None) -> tuple[F64, DriftDraw]:
+    """``delta_pose`` of ``dataset`` for the true path ``pose_m`` (its world file's odometry errors)."""
+    world = load_world(dataset)
+    errors = OdometryErrors.from_dict(world.source.get("odometry", {}), where=f"{dataset}: odometry")
+    return simulate_odometry(pose_m, errors, _rng(seed, dataset, "odometry"))
+
+
+def _files(dataset: str) -> dict[str, str]:
+    k = dataset_index(dataset)
+    return {"lidar": f"train_lidar{k}.mat", "joint": f"train_joint{k}.mat", "truth": "truth.npz",
+            "world": "world.json", "manifest": "manifest.json", "overview": "overview.png"}
+
+
+def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir: str | Path | None = None,
+             force: bool = False, duration_s: float | None = None, max_scans: int | None = None,
+             overview: bool = True, verbose: bool = False) -> Path:
+    """Make (or find in the cache) the simulated data set ``dataset`` under ``out_dir``.
+
+    Parameters
+    ----------
+    dataset : str
+        ``data_0`` … ``data_4``.
+    out_dir : path-like
+        The data set goes to ``out_dir / dataset``.
+    seed : int or None
+        0 by default; ``None`` is nondeterministic.
+    joint_dir : path-like, optional
+        Folder holding the real ``train_jointK.mat``; default ``$PFSLAM_DATA_DIR/thor-joint``. Without
+        either, a synthetic head motion (:func:`~pfslam.sim.head.synthetic_head_motion`) drives the data set.
+    force : bool
+        Make it again even if the cache key matches.
+    duration_s, max_scans : optional
+        Shorter data sets (tests).
+    overview : bool
+        Draw ``overview.png``.
+    verbose : bool
+        Print what happens.
+
+    Returns
+    -------
+    Path
+        ``out_dir / dataset``.
+    """
+    if dataset not in WORLD_NAMES:
+        raise ValueError(f"unknown data set {dataset!r}; choose one of {', '.join(WORLD_NAMES)}")
+    clock = {"start": time.perf_counter()}
+    timings: dict[str, float] = {}
+
+    def lap(name: str) -> None:
+        now = time.perf_counter()
+        timings[name] = round(now - clock["start"], 3)
+        clock["start"] = now
+
+    out = Path(out_dir) / dataset
+    names = _files(dataset)
+    real = thor_joint_file(dataset, joint_dir)
+    source_sha = _sha256(real) if real is not None else None
+    key = cache_key(dataset, seed, source_sha, duration_s, max_scans)
+    manifest_path = out / names["manifest"]
+    if not force and manifest_path.exists():
+        try:
+            old = json.loads(manifest_path.read_text())
+        except (OSError, ValueError):
+            old = {}
+        needed = [names[n] for n in ("lidar", "joint", "truth", "world")]
+        if old.get("cache_key") == key and all((out / n).exists() for n in needed):
+            if verbose:
+                print(f"{dataset}: cached in {out} (same cache key {key[:12]}); use --force to make it again")
+            return out
+    out.mkdir(parents=True, exist_ok=True)
+
+    # head motion
+    if real is not None:
+        rec, report = read_joint_mat(real, warn=False)
+        ts, ang = rec.ts_s, rec.head_angles_rad
+        head_source = {"kind": "real", "file": real.name, "source_sha256": source_sha,
+                       "samples_in": report.n_in, "samples_kept": report.n_out,
+                       "duplicates_dropped": report.duplicates_dropped, "glitches_dropped": report.glitches_dropped}
+    else:
+        head_dur = None if duration_s is None else float(duration_s) + 1.0
+        ts, ang = synthetic_head_motion(dataset, _rng(seed, dataset, "head"), duration_s=head_dur)
+        head_source = {"kind": "synthetic", "file": None, "source_sha256": None}
+    lap("head_motion_s")
+    stamps = lidar_stamps(ts, _rng(seed, dataset, "stamps"), duration_s, max_scans)
+    joints = joints_at(ts, ang, stamps, method="interpolate")
+
+    world = load_world(dataset)
+    world_m, pose_m, frame = true_walk(dataset, stamps, seed)
+    lap("walk_s")
+
+    # lidar
+    head = ThorHead()
+    T = body_to_lidar_poses(pose_m, joints, head)
+    seg_grid = SegmentGrid.build(world_m.segments_m, world_m.heights_m)
+    ranges, wall = cast_scans(T, THOR_BEAM_ANGLES_RAD, seg_grid, range_max_m=THOR_RANGE_MAX_M)
+    lap("ray_casting_s")
+    spec, occupied = rasterise(world_m, GRID_RESOLUTION_M)
+    hits = mark_wall_hits(T, THOR_BEAM_ANGLES_RAD, ranges, wall, spec)
+    observed = hits & occupied
+    lap("truth_grid_s")
+    noise = LidarNoise()
+    readings = measure(ranges, noise, _rng(seed, dataset, "lidar"))
+    lap("readings_s")
+
+    delta, drift = odometry(dataset, pose_m, seed)
+    dr = integrate_delta_pose(delta)
+    ate = ate_rmse(dr, pose_m)
+    lap("odometry_s")
+
+    # files
+    lidar_path = out / names["lidar"]
+    joint_path = out / names["joint"]
+    write_lidar_mat(lidar_path, stamps, readings, delta)
+    _fix_mat_header(lidar_path)
+    write_joint_mat(joint_path, ts, ang)
+    _fix_mat_header(joint_path)
+    truth = Truth(stamps_s=stamps, pose=pose_m, grid=spec, occupied=occupied, observed=observed)
+    truth.save(out / names["truth"])
+    doc = dict(world.source)
+    doc["map_frame_in_world"] = [float(v) for v in frame]
+    (out / names["world"]).write_text(json.dumps(doc, indent=1) + "\n")
+    lap("write_s")
+    if overview:
+        from ..plotting import plot_overview
+
+        fig = plot_overview(truth, dr, segments_m=world_m.segments_m,
+                            title=f"{dataset}: {len(stamps)} scans, dead-reckoning ATE {ate:.2f} m")
+        fig.savefig(out / names["overview"], dpi=110)
+        lap("overview_s")
+
+    n = readings.size
+    dist = float(np.sum(np.hypot(*np.diff(pose_m[:, :2], axis=0).T)))
+    manifest = {
+        "dataset": dataset,
+        "seed": seed,
+        "cache_key": key,
+        "sim_version": SIM_VERSION,
+        "pfslam_version": _pfslam_version(),
+        "head_motion": {**head_source, "written_sha256": _sha256(joint_path)},
+        "world_sha256": hashlib.sha256(world_file_bytes(dataset)).hexdigest(),
+        "files": {k: v for k, v in names.items() if k != "overview" or overview},
+        "scans": int(len(stamps)),
+        "duration_s": round(float(stamps[-1] - stamps[0]), 3),
+        "path_length_m": round(dist, 2),
+        "dead_reckoning_ate_rmse_m": round(ate, 4),
+        "odometry_drift": {"scale": drift.scale, "turn_scale": drift.turn_scale,
+                           "yaw_bias_rad_per_m": drift.yaw_bias_rad_per_m},
+        "readings": {
+            "no_return_encoding": f"{noise.range_max_m} (>= range_max: no return)",
+            "dropout_encoding": "0.0 (< range_min: invalid)",
+            "wall_hits": round(float(wall.sum()) / n, 4),
+            "floor_hits": round(float(np.sum(np.isfinite(ranges) & ~wall)) / n, 4),
+            "no_return": round(float(np.sum(~np.isfinite(ranges))) / n, 4),
+            "invalid": round(float(np.sum(readings < noise.range_min_m)) / n, 4),
+        },
+        "wall_hits_outside_occupied": int(np.sum(hits & ~occupied)),
+        "timings_s": timings,
+        "total_s": round(sum(timings.values()), 3),
+    }
+    manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
+    if verbose:
+        print(f"{dataset}: {manifest['scans']} scans, {manifest['path_length_m']} m walked, dead-reckoning ATE "
+              f"{ate:.2f} m, head motion {head_source['kind']}, {manifest['total_s']:.1f} s -> {out}")
+    return out
+
+
+def load_dataset(root: str | Path, dataset: str) -> tuple[ScanLog, Truth]:
+    """Read a simulated data set made by :func:`simulate`: its :class:`ScanLog` and :class:`Truth`."""
+    d = Path(root) / dataset
+    names = _files(dataset)
+    for key in ("lidar", "joint", "truth"):
+        if not (d / names[key]).exists():
+            raise FileNotFoundError(f"{d / names[key]} does not exist; run `pfslam simulate --dataset {dataset} --out {root}`")
+    log = load_thor(d / names["lidar"], d / names["joint"], name=dataset, warn=False)
+    return log, Truth.load(d / names["truth"])
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pfslam simulate``."""
+    parser.add_argument("--dataset", required=True, choices=WORLD_NAMES, help="which data set to make")
+    parser.add_argument("--out", required=True, type=Path, help="output folder (the data set goes to OUT/data_K)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--joint-dir", type=Path, default=None,
+                        help="folder with the real train_jointK.mat (default: $PFSLAM_DATA_DIR/thor-joint; "
+                             "synthetic head motion without either)")
+    parser.add_argument("--force", action="store_true", help="make the data set again even if it is cached")
+    parser.add_argument("--duration-s", type=float, default=None, help="simulate only this many seconds")
+    parser.add_argument("--max-scans", type=int, default=None, help="simulate at most this many scans")
+    parser.add_argument("--no-overview", action="store_true", help="do not draw overview.png")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``pfslam simulate``."""
+    simulate(args.dataset, args.out, seed=args.seed, joint_dir=args.joint_dir, force=args.force,
+             duration_s=args.duration_s, max_scans=args.max_scans, overview=not args.no_overview, verbose=True)
+    return 0
