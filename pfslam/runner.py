@@ -232,7 +232,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``pfslam run``."""
     src = parser.add_argument_group("input (one of)")
     src.add_argument("--dataset", help="a simulated data set (data_0 ... data_4) under --data-dir, with ground truth")
-    src.add_argument("--data-dir", type=Path, help="folder written by `pfslam simulate --out DIR`")
+    src.add_argument(
+        "--data-dir", type=Path,
+        help="folder written by `pfslam simulate --out DIR` (default: $PFSLAM_SIM_DIR, else ~/.cache/pfslam/sim)",
+    )
     src.add_argument("--lidar", type=Path, help="a THOR train_lidarK.mat (with --joint); no ground truth")
     src.add_argument("--joint", type=Path, help="the matching train_jointK.mat")
     src.add_argument("--log", type=Path, help="a CARMEN .clf or ROS1 .bag log of a planar laser")
@@ -269,11 +272,10 @@ def load_inputs(args: argparse.Namespace) -> tuple[ScanLog, Truth | None]:
         raise SystemExit("pfslam run: give exactly one of --dataset, --lidar/--joint, --log")
     truth = None
     if args.dataset is not None:
-        if args.data_dir is None:
-            raise SystemExit("pfslam run: --dataset needs --data-dir (the folder of `pfslam simulate --out`)")
+        from .data import sim_dir
         from .sim.make import load_dataset
 
-        log, truth = load_dataset(args.data_dir, args.dataset)
+        log, truth = load_dataset(sim_dir(args.data_dir), args.dataset)
     elif args.lidar is not None:
         if args.joint is None:
             raise SystemExit("pfslam run: --lidar needs --joint")

@@ -137,8 +137,8 @@ def test_inputs_are_checked(tmp_path):
         load_inputs(_parse(["--log", "a.bag", "--lidar", "b.mat", "--out", str(tmp_path)]))
     with pytest.raises(SystemExit, match="needs --joint"):
         load_inputs(_parse(["--lidar", "b.mat", "--out", str(tmp_path)]))
-    with pytest.raises(SystemExit, match="needs --data-dir"):
-        load_inputs(_parse(["--dataset", "data_0", "--out", str(tmp_path)]))
+    with pytest.raises(FileNotFoundError, match="pfslam simulate --dataset data_0"):
+        load_inputs(_parse(["--dataset", "data_0", "--data-dir", str(tmp_path), "--out", str(tmp_path)]))
     with pytest.raises(ValueError, match="unknown log type '.txt'"):
         read_log(tmp_path / "log.txt")
 
@@ -160,3 +160,23 @@ def test_command_on_thor_files(tiny, tmp_path, capsys):
     stamps, poses = read_tum(out / "trajectory.tum")
     assert len(stamps) == 40
     assert np.abs(poses[:, :2] - log.odom_pose[:40, :2]).max() < 0.2
+
+
+@pytest.mark.slow
+def test_command_on_a_simulated_data_set(tmp_path, capsys):
+    from pfslam.sim.make import simulate
+
+    simulate("data_0", tmp_path / "sim", seed=0, max_scans=200, overview=False)
+    out = tmp_path / "out"
+    argv = ["--dataset", "data_0", "--data-dir", str(tmp_path / "sim"), "--out", str(out), "--profile", "study",
+            "--particles", "50", "--max-scans", "120", "--snapshots", "2", "--no-progress"]
+    assert main(_parse(argv)) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["log"] == "data_0" and m["scans"] == 120 and m["profile"] == "study"
+    for key in ("ate_rmse_m", "ate_rmse_aligned_m", "map_precision", "map_recall", "map_f1", "final_pose_error_m",
+                "dr_ate_rmse_m"):
+        assert isinstance(m[key], float), key
+    assert 0.0 <= m["map_f1"] <= 1.0 and m["ate_rmse_aligned_m"] <= m["ate_rmse_m"] + 1e-12
+    assert (out / "error.png").exists() and (out / "map_scan000000.png").exists() and (out / "map_scan000119.png").exists()
+    text = capsys.readouterr().out
+    assert "ATE RMSE" in text and "map F1" in text
