@@ -7,3 +7,14 @@ The pipeline, data flowing top to bottom through the modules:
 """
 
 __version__ = "0.1.0"
+
+__all__ = ["run", "SlamConfig", "SlamResult", "PROFILES", "__version__"]
+
+
+def __getattr__(name: str) -> object:
+    # lazy: `import pfslam` stays cheap (no numba compile, no OpenCV) until the filter is used
+    if name in ("run", "SlamConfig", "SlamResult", "PROFILES"):
+        from . import slam
+
+        return getattr(slam, name)
+    raise AttributeError(f"module 'pfslam' has no attribute {name!r}")

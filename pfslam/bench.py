@@ -1,0 +1,279 @@
+"""``pfslam bench``: the update kernel and end-to-end speed, fast path beside the NumPy reference.
+
+In one run:
+
+* **kernel** — map correlation of 2000 particles × 1081 beams on an 801 × 801 map (0.05 m), with the
+  numba kernel and with the pure-NumPy reference on the same inputs: particle·beam evaluations per
+  second (median of ``--repeats`` runs after a warm-up that also compiles the kernel), and their ratio;
+  the two results must be identical;
+* **end to end** — :func:`pfslam.run` with the study's configuration on a short synthetic log (a room
+  with pillars, a planar laser at 40 Hz, drifting odometry): scans per second and the real-time factor.
+
+The inputs are realistic rather than random: the map is the occupied cells of a room, the scan is ray
+cast in it, the particles are spread around the true pose as in a running filter.
+
+Prints a table and writes ``bench.json`` (into the current folder unless ``--out``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from .geometry import se2_compose, se2_relative
+from .grid import GridSpec
+from .logs.log import ScanLog
+from .robot import PlanarLaser
+
+F64 = NDArray[np.float64]
+
+# A 16 m × 10 m room with two pillars and a wall stub: segments [x0, y0, x1, y1] in metres.
+ROOM_SEGMENTS = np.array(
+    [
+        [-8.0, -5.0, 8.0, -5.0],
+        [8.0, -5.0, 8.0, 5.0],
+        [8.0, 5.0, -8.0, 5.0],
+        [-8.0, 5.0, -8.0, -5.0],
+        # pillar 1: 1 m square at (-3, 1.5)
+        [-3.5, 1.0, -2.5, 1.0],
+        [-2.5, 1.0, -2.5, 2.0],
+        [-2.5, 2.0, -3.5, 2.0],
+        [-3.5, 2.0, -3.5, 1.0],
+        # pillar 2: 0.6 m square at (3, -3.5)
+        [2.7, -3.8, 3.3, -3.8],
+        [3.3, -3.8, 3.3, -3.2],
+        [3.3, -3.2, 2.7, -3.2],
+        [2.7, -3.2, 2.7, -3.8],
+        # a wall stub from the top wall
+        [0.5, 5.0, 0.5, 3.8],
+    ]
+)
+
+
+def ray_cast_segments(origin_xy_m: F64, angles_world_rad: F64, segments: F64, range_max_m: float) -> F64:
+    """Exact ranges ``(B,)`` from one origin along world angles to the nearest segment (``inf``: none).
+
+    Parameters
+    ----------
+    origin_xy_m : (2,) ndarray of float
+    angles_world_rad : (B,) ndarray of float
+    segments : (S, 4) ndarray of float ``[x0, y0, x1, y1]``
+    range_max_m : float
+        Hits at or beyond this distance count as no return (``inf``).
+
+    Examples
+    --------
+    >>> ray_cast_segments(np.zeros(2), np.array([0.0, np.pi]), np.array([[2.0, -1, 2.0, 1]]), 30.0).tolist()
+    [2.0, inf]
+    """
+    d = np.stack([np.cos(angles_world_rad), np.sin(angles_world_rad)], axis=-1)[:, None, :]  # (B,1,2)
+    a = segments[None, :, :2] - origin_xy_m
+    e = segments[None, :, 2:] - segments[None, :, :2]  # (1,S,2)
+    den = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]  # (B,S)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (a[..., 0] * e[..., 1] - a[..., 1] * e[..., 0]) / den
+        u = (a[..., 0] * d[..., 1] - a[..., 1] * d[..., 0]) / den
+    ok = (np.abs(den) > 1e-12) & (t > 0) & (u >= 0) & (u <= 1)
+    t = np.where(ok, t, np.inf).min(axis=1)
+    return np.where(t < range_max_m, t, np.inf)
+
+
+def _room_path(scans: int, dt_s: float) -> F64:
+    """A smooth loop round the room, ``(K, 3)`` true poses starting at the origin facing +x."""
+    s = np.arange(scans) * dt_s
+    period = max(scans * dt_s, 1e-9)
+    ph = 2 * np.pi * s / period
+    x = 5.0 * np.sin(ph)
+    y = 2.5 * (1 - np.cos(ph)) - 0.0
+    yaw = np.unwrap(np.arctan2(np.gradient(y), np.gradient(x)))
+    yaw[0] = yaw[1] if scans > 1 else 0.0
+    return np.stack([x, y - 2.0, yaw], axis=-1)
+
+
+def synthetic_log(
+    scans: int = 400,
+    seed: int | None = 0,
+    beams: int = 1081,
+    rate_hz: float = 40.0,
+    range_noise_m: float = 0.01,
+    odom_scale: float = 1.03,
+    odom_yaw_bias_rad_per_s: float = 0.01,
+    odom_noise: float = 0.002,
+) -> tuple[ScanLog, F64]:
+    """A short planar-laser log in a room with pillars, with exact truth (for tests and the benchmark).
+
+    The true path is one smooth loop of the room over the whole log; the odometry has a scale error,
+    a yaw bias and per-scan noise, so that dead reckoning drifts.
+
+    Returns
+    -------
+    log : ScanLog
+        ``PlanarLaser`` robot, ``range_max_m = 30``; odometry starts at the true first pose's frame.
+    true_pose : (K, 3) ndarray of float64
+        True body poses in the map frame (the frame of the first true pose).
+    """
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate_hz
+    world_pose = _room_path(scans, dt)
+    angles = np.linspace(-3 * np.pi / 4, 3 * np.pi / 4, beams)
+    rmax = 30.0
+    ranges = np.empty((scans, beams), dtype=np.float32)
+    for k in range(scans):
+        r = ray_cast_segments(world_pose[k, :2], angles + world_pose[k, 2], ROOM_SEGMENTS, rmax)
+        r = r + rng.normal(0.0, range_noise_m, beams)
+        ranges[k] = np.where(np.isfinite(r), r, rmax).astype(np.float32)
+    # truth in the map frame = frame of the first true pose
+    first_inv = se2_relative(world_pose[0], world_pose)
+    true_pose = first_inv
+    inc = se2_relative(true_pose[:-1], true_pose[1:])
+    inc[:, :2] *= odom_scale
+    inc[:, 2] += odom_yaw_bias_rad_per_s * dt
+    inc += rng.normal(0.0, odom_noise, inc.shape) * np.array([1.0, 1.0, 0.5])
+    odom = np.zeros((scans, 3))
+    for k in range(1, scans):
+        odom[k] = se2_compose(odom[k - 1], inc[k - 1])
+    odom[:, 2] = np.unwrap(odom[:, 2])
+    log = ScanLog(
+        stamps_s=(np.arange(scans) * dt).astype(np.float64),
+        ranges_m=ranges,
+        angles_rad=angles,
+        odom_pose=odom,
+        range_min_m=0.1,
+        range_max_m=rmax,
+        robot=PlanarLaser(),
+        name="synthetic-room",
+    )
+    return log, true_pose
+
+
+def _median_time(fn: Callable[[], object], repeats: int) -> float:
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def kernel_inputs(particles: int = 2000, beams: int = 1081, seed: int = 0) -> tuple[F64, F64, NDArray[np.uint8], GridSpec]:
+    """Realistic inputs for the kernel: ``(points_body (B,2), poses (N,3), occupied (801,801), spec)``."""
+    from .likelihood import padded_map
+
+    rng = np.random.default_rng(seed)
+    spec = GridSpec.centred(0.05, 20.0)
+    true = np.array([1.0, 0.5, 0.3])
+    angles = np.linspace(-3 * np.pi / 4, 3 * np.pi / 4, beams)
+    # the map: every wall of the room drawn densely
+    occ = np.zeros(spec.shape, dtype=bool)
+    for x0, y0, x1, y1 in ROOM_SEGMENTS:
+        n = int(np.hypot(x1 - x0, y1 - y0) / 0.01) + 2
+        p = np.stack([np.linspace(x0, x1, n), np.linspace(y0, y1, n)], axis=-1)
+        c = spec.world_to_cell(p)
+        occ[c[:, 0], c[:, 1]] = True
+    r = ray_cast_segments(true[:2], angles + true[2], ROOM_SEGMENTS, 30.0)
+    r = np.where(np.isfinite(r), r, 10.0)
+    pts = np.stack([r * np.cos(angles), r * np.sin(angles)], axis=-1)
+    poses = true + rng.normal(0.0, 1.0, (particles, 3)) * np.array([0.1, 0.1, 0.05])
+    return pts, poses, padded_map(occ, spec)[:-1].reshape(spec.shape), spec
+
+
+def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict:
+    """Run the benchmarks and return the figures (see the module docstring)."""
+    from .likelihood import map_correlation, map_correlation_reference, padded_map
+    from .slam import SlamConfig, run
+
+    pts, poses, occ, spec = kernel_inputs(particles)
+    flat = padded_map(occ, spec)
+    evals = len(pts) * len(poses)
+    fast = map_correlation(pts, poses, flat, spec)  # warm-up (and JIT / cache load)
+    ref = map_correlation_reference(pts, poses, flat, spec)
+    t_fast = _median_time(lambda: map_correlation(pts, poses, flat, spec), max(repeats, 3) * 3)
+    t_ref = _median_time(lambda: map_correlation_reference(pts, poses, flat, spec), repeats)
+
+    log, _ = synthetic_log(scans=e2e_scans, seed=0)
+    cfg = SlamConfig(particles=particles)
+    run(log.slice(0, 20), cfg)  # warm-up
+    walls = []
+    res = None
+    for _ in range(max(1, repeats // 2)):
+        res = run(log, cfg)
+        walls.append(res.timings["wall_s"])
+    assert res is not None
+    wall = float(np.median(walls))
+    return {
+        "kernel": {
+            "particles": len(poses),
+            "beams": len(pts),
+            "map": list(spec.shape),
+            "fast_s": t_fast,
+            "reference_s": t_ref,
+            "fast_evals_per_s": evals / t_fast,
+            "reference_evals_per_s": evals / t_ref,
+            "speedup": t_ref / t_fast,
+            "identical": bool(np.array_equal(fast, ref)),
+        },
+        "end_to_end": {
+            "log": log.name,
+            "scans": len(log),
+            "particles": particles,
+            "wall_s": wall,
+            "scans_per_s": len(log) / wall,
+            "realtime_factor": log.duration_s / wall,
+            "timings_s": {k: float(v) for k, v in res.timings.items()},
+        },
+        "machine": {
+            "numba_threads": numba.get_num_threads(),
+            "python": platform.python_version(),
+            "numba": numba.__version__,
+            "numpy": np.__version__,
+        },
+        "repeats": repeats,
+    }
+
+
+def format_table(r: dict) -> str:
+    """The benchmark figures as a small text table."""
+    k, e = r["kernel"], r["end_to_end"]
+    lines = [
+        f"kernel: {k['particles']} particles x {k['beams']} beams, map {k['map'][0]} x {k['map'][1]}",
+        f"  {'path':<12}{'median ms':>12}{'M evals/s':>14}",
+        f"  {'numba':<12}{k['fast_s'] * 1e3:>12.3f}{k['fast_evals_per_s'] / 1e6:>14.1f}",
+        f"  {'numpy ref':<12}{k['reference_s'] * 1e3:>12.3f}{k['reference_evals_per_s'] / 1e6:>14.1f}",
+        f"  speed-up {k['speedup']:.1f}x, identical results: {k['identical']}",
+        f"end to end: {e['log']}, {e['scans']} scans, {e['particles']} particles",
+        f"  wall {e['wall_s']:.2f} s, {e['scans_per_s']:.0f} scans/s, {e['realtime_factor']:.1f}x real time",
+    ]
+    return "\n".join(lines)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pfslam bench``."""
+    parser.add_argument("--out", type=Path, default=Path("."), help="folder for bench.json (default: current folder)")
+    parser.add_argument("--repeats", type=int, default=7, help="timed repeats; medians are reported (default 7)")
+    parser.add_argument("--scans", type=int, default=800, help="scans of the synthetic end-to-end log (default 800)")
+    parser.add_argument("--particles", type=int, default=2000, help="particles (default 2000)")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``pfslam bench``: print the table and write ``bench.json``."""
+    if args.repeats < 1:
+        raise SystemExit("pfslam bench: --repeats must be at least 1")
+    r = bench(repeats=args.repeats, e2e_scans=args.scans, particles=args.particles)
+    print(format_table(r))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "bench.json"
+    path.write_text(json.dumps(r, indent=2, allow_nan=False) + "\n")
+    print(f"wrote {path}")
+    return 0 if r["kernel"]["identical"] else 1
+
+
+__all__ = ["synthetic_log", "ray_cast_segments", "kernel_inputs", "bench", "add_arguments", "main"]

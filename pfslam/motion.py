@@ -1,0 +1,138 @@
+"""Prediction: move every particle by the odometry, plus noise.
+
+Two models:
+
+* :func:`predict_additive` — the study's model (``motion="additive"``): ``mu_i + delta_mu + noise·N(0, 1)``
+  with ``delta_mu`` the odometry increment in the *odometry* frame (:meth:`ScanLog.odom_delta`). It
+  ignores each particle's own heading: a particle whose heading differs from the odometry's moves in
+  the odometry's direction, not its own.
+* :func:`predict_se2` — the SE(2)-correct model (``motion="se2"``): the increment in the previous body
+  frame (:meth:`ScanLog.odom_increment_body`), perturbed by body-frame noise, composed with each
+  particle's pose, ``mu_i ⊕ (u + e_i)``.
+
+Yaw is wrapped to ``[-pi, pi)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .geometry import wrap_angle
+
+F64 = NDArray[np.float64]
+
+
+def noise_vector(noise_std: ArrayLike) -> F64:
+    """``(3,)`` per-axis standard deviations ``[x_m, y_m, yaw_rad]`` from a scalar or a 3-vector.
+
+    >>> noise_vector(0.03).tolist()
+    [0.03, 0.03, 0.03]
+    """
+    s = np.asarray(noise_std, dtype=np.float64)
+    if s.ndim == 0:
+        s = np.full(3, float(s))
+    if s.shape != (3,):
+        raise ValueError(f"noise must be a scalar or a 3-vector [x_m, y_m, yaw_rad], got shape {s.shape}")
+    if not np.all(np.isfinite(s)) or np.any(s < 0):
+        raise ValueError(f"noise must be finite and non-negative, got {s.tolist()}")
+    return s
+
+
+def _checked_poses(poses: ArrayLike) -> F64:
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"poses must have shape (N, 3), got {p.shape}")
+    return p
+
+
+def predict_additive(
+    poses: ArrayLike,
+    delta: ArrayLike,
+    noise_std: ArrayLike,
+    rng: np.random.Generator,
+) -> F64:
+    """The study's prediction: every particle plus the odometry increment plus Gaussian noise.
+
+    Parameters
+    ----------
+    poses : (N, 3) array_like of float
+        Particles ``[x_m, y_m, yaw_rad]`` in the map frame.
+    delta : (3,) array_like of float
+        Odometry increment ``[dx_m, dy_m, dyaw_rad]`` in the odometry frame (the study's ``Δμ``).
+    noise_std : float or (3,) array_like of float
+        Standard deviation of the added noise per axis (the study's "Noise" scalar, 3e-2).
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    (N, 3) ndarray of float64
+        New particles (a new array), yaw wrapped.
+
+    Examples
+    --------
+    >>> predict_additive([[0.0, 0.0, np.pi / 2]], [1.0, 0.0, 0.0], 0.0, np.random.default_rng(0)).round(6).tolist()
+    [[1.0, 0.0, 1.570796]]
+    """
+    p = _checked_poses(poses)
+    d = np.asarray(delta, dtype=np.float64)
+    if d.shape != (3,):
+        raise ValueError(f"delta must have shape (3,), got {d.shape}")
+    s = noise_vector(noise_std)
+    out = p + d + rng.standard_normal(p.shape) * s
+    out[:, 2] = wrap_angle(out[:, 2])
+    return out
+
+
+def predict_se2(
+    poses: ArrayLike,
+    increment_body: ArrayLike,
+    noise_std: ArrayLike,
+    rng: np.random.Generator,
+    noise_per_motion: ArrayLike | None = None,
+) -> F64:
+    """SE(2) prediction: each particle composed with the noisy body-frame odometry increment.
+
+    ``mu_i ⊕ (u + e_i)``, ``e_i ~ N(0, diag(sigma²))`` in the body frame, with
+    ``sigma = noise_std + noise_per_motion · [|d|, |d|, |dyaw|]`` where ``|d|`` is the translation
+    of the increment in metres.
+
+    Parameters
+    ----------
+    poses : (N, 3) array_like of float
+        Particles ``[x_m, y_m, yaw_rad]`` in the map frame.
+    increment_body : (3,) array_like of float
+        Motion ``[dx_m, dy_m, dyaw_rad]`` since the previous scan, in the previous body frame.
+    noise_std : float or (3,) array_like of float
+        Constant part of the noise standard deviation ``[x_m, y_m, yaw_rad]`` (body frame).
+    rng : numpy.random.Generator
+    noise_per_motion : float or (3,) array_like of float, optional
+        Noise that grows with the motion: metres per metre, metres per metre, radians per radian.
+
+    Returns
+    -------
+    (N, 3) ndarray of float64
+        New particles (a new array), yaw wrapped.
+
+    Examples
+    --------
+    A particle facing +y moves along +y, whatever the odometry frame:
+
+    >>> predict_se2([[0.0, 0.0, np.pi / 2]], [1.0, 0.0, 0.0], 0.0, np.random.default_rng(0)).round(6).tolist()
+    [[0.0, 1.0, 1.570796]]
+    """
+    p = _checked_poses(poses)
+    u = np.asarray(increment_body, dtype=np.float64)
+    if u.shape != (3,):
+        raise ValueError(f"increment_body must have shape (3,), got {u.shape}")
+    s = noise_vector(noise_std)
+    if noise_per_motion is not None:
+        dist = float(np.hypot(u[0], u[1]))
+        s = s + noise_vector(noise_per_motion) * np.array([dist, dist, abs(u[2])])
+    e = u + rng.standard_normal(p.shape) * s
+    c, sn = np.cos(p[:, 2]), np.sin(p[:, 2])
+    out = np.empty_like(p)
+    out[:, 0] = p[:, 0] + c * e[:, 0] - sn * e[:, 1]
+    out[:, 1] = p[:, 1] + sn * e[:, 0] + c * e[:, 1]
+    out[:, 2] = wrap_angle(p[:, 2] + e[:, 2])
+    return out

@@ -1,0 +1,448 @@
+"""The study's particle-filter SLAM (its Algorithm 1): configuration, the loop, and its result.
+
+::
+
+    particles at [0, 0, 0], equal weights; map from the first scan
+    for each later scan k:
+        estimate (heaviest particle) -> track
+        predict with the odometry increment of scan k
+        every `downsample`-th scan (the study's "it % 2 == 0", it = k + 1):
+            correlation of the scan with the map for every particle; alpha <- alpha·softmax(corr / T)
+            estimate -> track
+            update the map with the scan at the estimate
+            resample if N_eff < resample_threshold·N
+
+Resampling condition: the study's pseudo-code says ``if N_eff > threshold``, its prose says "when
+N_eff is lower than a threshold"; we follow the prose (resampling a healthy particle set only adds
+noise, and resampling a degenerate one is the point).
+
+After a resampling the weights are equal, so "the heaviest particle" would be whichever copy comes
+first; the loop moves a copy of the particle that was heaviest before resampling to index 0, so the
+estimate does not jump to an arbitrary particle.
+
+Scans: beams with a NaN range or below ``range_min_m`` are invalid; beams at or beyond ``range_max_m``
+are "no return" (they clear free space up to ``no_return_clear_m``, or to where the beam comes down to
+``ground_height_m``, but are not end points); end points
+lower than ``ground_height_m`` above the ground (``z_body + robot.com_height_m``) are floor hits. Invalid
+beams and floor hits are dropped from both the correlation and the map; no-return beams do not count
+in the correlation. A scan left with no end point skips its update (counted in
+``SlamResult.skipped_updates``); a log where no scan has a finite range is an error.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .grid import GridSpec
+from .likelihood import map_correlation, offset_grid, search_correlation, update_log_weights, weights_from_log
+from .logs.log import ScanLog
+from .mapping import LOG4, LogOddsMap
+from .motion import noise_vector, predict_additive, predict_se2
+from .resample import RESAMPLERS
+from .robot import Robot
+
+F64 = NDArray[np.float64]
+
+NoiseSpec = float | tuple[float, float, float]
+SearchSpec = tuple[float, int, float, int]
+
+
+@dataclass(frozen=True)
+class SlamConfig:
+    """Every setting of :func:`run` (defaults: the study's configuration).
+
+    Attributes
+    ----------
+    particles : int
+        Number of particles ``N`` (the study: 1200 and 2000).
+    downsample : int
+        One update every ``downsample`` predictions (the study: 2).
+    motion : {"additive", "se2"}
+        Prediction model: the study's ``mu + delta_mu + noise`` or the SE(2) composition.
+    noise : float or (3,) tuple
+        Prediction noise standard deviation ``[x_m, y_m, yaw_rad]`` per scan (the study: 3e-2).
+        For ``"se2"`` it is in the body frame.
+    noise_per_motion : float or (3,) tuple or None
+        ``"se2"`` only: extra noise per metre / radian of motion (see :func:`pfslam.motion.predict_se2`).
+    resample_threshold : float
+        Resample when ``N_eff < resample_threshold · N`` (the study: 25 %).
+    resampler : {"stratified", "systematic", "multinomial"}
+    resolution_m : float
+        Map cell size (the study: 0.05 m).
+    map_half_width_m, map_chunk_m, map_margin_m : float
+        Initial map ``GridSpec.centred(resolution_m, map_half_width_m)``; growth by chunks.
+    logodds_step, logodds_min, logodds_max, occupied_threshold : float
+        Map update (``log 4``), clipping bounds, and the log-odds above which a cell is occupied.
+    range_min_m, range_max_m : float or None
+        Valid range limits; ``None`` takes the log's.
+    no_return_clear_m : float
+        How far a no-return beam clears free space.
+    ground_height_m : float
+        End points lower than this above the ground are floor hits.
+    temperature : float
+        Softmax temperature (the study: 1).
+    search : (xy_step_m, xy_half, yaw_step_rad, yaw_half) or None
+        Course-style search of the best correlation on a grid of offsets around each particle, which
+        then moves there (``None``: off, as in the study).
+    beam_stride : int
+        Use every ``beam_stride``-th end point in the correlation (the map always uses all).
+    seed : int or None
+        ``None``: nondeterministic; every integer (0 included) is deterministic.
+    """
+
+    particles: int = 2000
+    downsample: int = 2
+    motion: str = "additive"
+    noise: NoiseSpec = 3e-2
+    noise_per_motion: NoiseSpec | None = None
+    resample_threshold: float = 0.25
+    resampler: str = "stratified"
+    resolution_m: float = 0.05
+    map_half_width_m: float = 20.0
+    map_chunk_m: float = 10.0
+    map_margin_m: float = 1.0
+    logodds_step: float = LOG4
+    logodds_min: float = -10 * LOG4
+    logodds_max: float = 10 * LOG4
+    occupied_threshold: float = 0.0
+    range_min_m: float | None = None
+    range_max_m: float | None = None
+    no_return_clear_m: float = 4.0
+    ground_height_m: float = 0.1
+    temperature: float = 1.0
+    search: SearchSpec | None = None
+    beam_stride: int = 1
+    seed: int | None = 0
+
+    def __post_init__(self) -> None:
+        if self.particles < 1:
+            raise ValueError(f"SlamConfig.particles must be at least 1, got {self.particles}")
+        if self.downsample < 1:
+            raise ValueError(f"SlamConfig.downsample must be at least 1, got {self.downsample}")
+        if self.motion not in ("additive", "se2"):
+            raise ValueError(f"SlamConfig.motion must be 'additive' or 'se2', got {self.motion!r}")
+        try:
+            noise_vector(self.noise)
+            if self.noise_per_motion is not None:
+                noise_vector(self.noise_per_motion)
+        except ValueError as e:
+            raise ValueError(f"SlamConfig.noise: {e}") from None
+        if not (0.0 <= self.resample_threshold <= 1.0):
+            raise ValueError(f"SlamConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}")
+        if self.resampler not in RESAMPLERS:
+            raise ValueError(f"SlamConfig.resampler must be one of {sorted(RESAMPLERS)}, got {self.resampler!r}")
+        if not (self.resolution_m > 0):
+            raise ValueError(f"SlamConfig.resolution_m must be positive, got {self.resolution_m}")
+        if not (self.temperature > 0) or not math.isfinite(self.temperature):
+            raise ValueError(f"SlamConfig.temperature must be positive, got {self.temperature}")
+        if self.beam_stride < 1:
+            raise ValueError(f"SlamConfig.beam_stride must be at least 1, got {self.beam_stride}")
+        if not (self.no_return_clear_m >= 0):
+            raise ValueError(f"SlamConfig.no_return_clear_m must be non-negative, got {self.no_return_clear_m}")
+        if self.search is not None and len(self.search) != 4:
+            raise ValueError("SlamConfig.search must be (xy_step_m, xy_half, yaw_step_rad, yaw_half) or None")
+
+    def with_(self, **changes: object) -> SlamConfig:
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+
+PROFILES: dict[str, SlamConfig] = {
+    # the study as written: additive motion, noise 3e-2 on every axis, untempered softmax, no search
+    "study": SlamConfig(),
+    # provisional until tuned on the simulated data sets (see the report of issue 3)
+    "best": SlamConfig(motion="se2", noise=(0.01, 0.01, 0.005), temperature=10.0, resampler="systematic"),
+}
+"""Named configurations: ``"study"`` (faithful) and ``"best"`` (what reaches the accuracy targets)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SlamResult:
+    """What :func:`run` returns: poses, the map, per-update statistics and timings.
+
+    Attributes
+    ----------
+    pose : (K, 3) ndarray of float64
+        Estimate (heaviest particle) after each scan, map frame; row 0 is ``[0, 0, 0]``.
+    stamps_s : (K,) ndarray of float64
+        Scan time stamps.
+    track : (T, 3) ndarray of float64
+        The study's track: the estimate at the start of every iteration and after every update.
+    logodds : (R, C) ndarray of float32
+        Final log-odds map.
+    grid : GridSpec
+        Its placement (map frame).
+    update_scans : (U,) ndarray of int64
+        Scan index of each update.
+    neff, max_weight, corr_max : (U,) ndarray of float64
+        ``N_eff`` and the largest weight after each update (before any resampling), and the largest
+        correlation over the particles.
+    resampled : (U,) ndarray of bool
+        Whether the update resampled.
+    skipped_updates : int
+        Update scans skipped for want of a valid end point.
+    timings : dict
+        Seconds: ``wall_s``, ``predict_s``, ``update_s`` (correlation and weights), ``map_s``,
+        ``resample_s``, ``scan_s`` (beams to body frame).
+    snapshots : list of (int, ndarray, GridSpec)
+        ``(scan index, log-odds copy, grid)`` after each requested scan.
+    config : SlamConfig
+    """
+
+    pose: F64
+    stamps_s: F64
+    track: F64
+    logodds: NDArray[np.float32]
+    grid: GridSpec
+    update_scans: NDArray[np.int64]
+    neff: F64
+    max_weight: F64
+    corr_max: F64
+    resampled: NDArray[np.bool_]
+    skipped_updates: int
+    timings: dict[str, float]
+    snapshots: list[tuple[int, NDArray[np.float32], GridSpec]] = field(default_factory=list)
+    config: SlamConfig = field(default_factory=SlamConfig)
+
+    @property
+    def occupied(self) -> NDArray[np.bool_]:
+        """``(R, C)`` cells whose log-odds exceed the configured threshold."""
+        return self.logodds > self.config.occupied_threshold
+
+    @property
+    def scans_per_s(self) -> float:
+        """Scans processed per second of wall time."""
+        return len(self.pose) / max(self.timings["wall_s"], 1e-12)
+
+
+@dataclass(frozen=True)
+class ScanPoints:
+    """One scan reduced to what the filter needs (body frame, metres)."""
+
+    hits_xy_m: F64  # (H, 2) end points of valid hits, beam order
+    vertices_xy_m: F64  # (M, 2) polygon vertices: hits and no-return clearing points, beam order
+    origin_xy_m: F64  # (2,) lidar position
+
+
+def scan_points(
+    ranges_m: NDArray[np.floating],
+    angles_rad: F64,
+    joints_rad: F64 | None,
+    robot: Robot,
+    range_min_m: float,
+    range_max_m: float,
+    ground_height_m: float,
+    no_return_clear_m: float,
+) -> ScanPoints:
+    """Classify the beams of one scan and bring them to the body frame (see the module docstring).
+
+    Parameters
+    ----------
+    ranges_m : (B,) ndarray of float
+    angles_rad : (B,) ndarray of float64
+    joints_rad : (2,) ndarray of float64 or None
+        ``[neck_yaw_rad, head_pitch_rad]`` for a :class:`~pfslam.robot.ThorHead`.
+    robot : ThorHead or PlanarLaser
+    range_min_m, range_max_m, ground_height_m, no_return_clear_m : float
+
+    Returns
+    -------
+    ScanPoints
+    """
+    r = np.asarray(ranges_m, dtype=np.float64)
+    finite = np.isfinite(r)
+    rr = np.where(finite, r, 0.0)
+    hit = finite & (rr >= range_min_m) & (rr < range_max_m)
+    no_ret = finite & (rr >= range_max_m) & (no_return_clear_m > 0)
+    use = hit | no_ret
+    rr = np.where(no_ret, no_return_clear_m, rr)
+    pts = robot.scan_to_body(rr[use], angles_rad[use], joints_rad)
+    origin3 = robot.lidar_origin_in_body(joints_rad)
+    height = pts[:, 2] + robot.com_height_m
+    is_hit = hit[use]
+    low = height < ground_height_m
+    # a no-return beam tilted down clears free space only until it reaches the ground height
+    clip = low & ~is_hit
+    if clip.any():
+        h0 = origin3[2] + robot.com_height_m
+        f = (h0 - ground_height_m) / (h0 - height[clip])
+        pts[clip] = origin3 + f[:, None] * (pts[clip] - origin3)
+    keep = ~low | clip
+    verts = pts[keep, :2]
+    hits = pts[~low & is_hit, :2]
+    return ScanPoints(np.ascontiguousarray(hits), np.ascontiguousarray(verts), origin3[:2].copy())
+
+
+def _to_world(pose: F64, xy: F64) -> F64:
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    out = np.empty_like(xy)
+    out[..., 0] = pose[0] + c * xy[..., 0] - s * xy[..., 1]
+    out[..., 1] = pose[1] + s * xy[..., 0] + c * xy[..., 1]
+    return out
+
+
+def run(
+    log: ScanLog,
+    config: SlamConfig | None = None,
+    progress: bool = False,
+    snapshot_scans: Iterable[int] | None = None,
+) -> SlamResult:
+    """Run the study's particle-filter SLAM (Algorithm 1) over a log.
+
+    Parameters
+    ----------
+    log : ScanLog
+        Scans, beam angles, odometry, joints and robot description.
+    config : SlamConfig, optional
+        Defaults to ``SlamConfig()`` (the study's configuration).
+    progress : bool
+        Show a tqdm progress bar (scans/s).
+    snapshot_scans : iterable of int, optional
+        Scan indices after which to keep a copy of the map.
+
+    Returns
+    -------
+    SlamResult
+    """
+    cfg = SlamConfig() if config is None else config
+    k_scans = len(log)
+    if not np.isfinite(log.ranges_m).any():
+        raise ValueError(f"{log.name}: every range of every scan is NaN or infinite; nothing to map")
+    rmin = log.range_min_m if cfg.range_min_m is None else cfg.range_min_m
+    rmax = log.range_max_m if cfg.range_max_m is None else cfg.range_max_m
+    if not (0 <= rmin < rmax):
+        raise ValueError(f"bad range limits [{rmin}, {rmax})")
+    n = cfg.particles
+    rng = np.random.default_rng(cfg.seed)
+    noise = noise_vector(cfg.noise)
+    per_motion = None if cfg.noise_per_motion is None else noise_vector(cfg.noise_per_motion)
+    additive = cfg.motion == "additive"
+    increments = log.odom_delta() if additive else log.odom_increment_body()
+    resample = RESAMPLERS[cfg.resampler]
+    offsets = None if cfg.search is None else offset_grid(*cfg.search)
+    snaps_wanted = set() if snapshot_scans is None else {int(s) for s in snapshot_scans}
+    angles = np.asarray(log.angles_rad, dtype=np.float64)
+    joints = log.joints_rad
+
+    def points(k: int) -> ScanPoints:
+        return scan_points(
+            log.ranges_m[k], angles, None if joints is None else joints[k], log.robot,
+            rmin, rmax, cfg.ground_height_m, cfg.no_return_clear_m,
+        )  # fmt: skip
+
+    grid_map = LogOddsMap(
+        GridSpec.centred(cfg.resolution_m, cfg.map_half_width_m),
+        step=cfg.logodds_step,
+        logodds_min=cfg.logodds_min,
+        logodds_max=cfg.logodds_max,
+        occupied_threshold=cfg.occupied_threshold,
+        chunk_m=cfg.map_chunk_m,
+        margin_m=cfg.map_margin_m,
+    )
+    t = dict(predict_s=0.0, update_s=0.0, map_s=0.0, resample_s=0.0, scan_s=0.0)
+    t_start = time.perf_counter()
+
+    poses = np.zeros((n, 3))
+    log_w = np.full(n, -math.log(n))
+    pose_out = np.zeros((k_scans, 3))
+    track: list[F64] = []
+    snapshots: list[tuple[int, NDArray[np.float32], GridSpec]] = []
+    u_scans: list[int] = []
+    u_neff: list[float] = []
+    u_wmax: list[float] = []
+    u_corr: list[float] = []
+    u_res: list[bool] = []
+    skipped = 0
+
+    # the first scan builds the first map, at [0, 0, 0]
+    sp = points(0)
+    if len(sp.vertices_xy_m):
+        grid_map.update(sp.origin_xy_m, sp.vertices_xy_m, sp.hits_xy_m)
+    if 0 in snaps_wanted:
+        snapshots.append((0, grid_map.logodds.copy(), grid_map.spec))
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=k_scans, unit="scan", desc=log.name, initial=1)
+    try:
+        for k in range(1, k_scans):
+            best = int(np.argmax(log_w))
+            track.append(poses[best].copy())
+            t0 = time.perf_counter()
+            if additive:
+                poses = predict_additive(poses, increments[k], noise, rng)
+            else:
+                poses = predict_se2(poses, increments[k], noise, rng, per_motion)
+            t1 = time.perf_counter()
+            t["predict_s"] += t1 - t0
+            if (k + 1) % cfg.downsample == 0:
+                sp = points(k)
+                t2 = time.perf_counter()
+                t["scan_s"] += t2 - t1
+                if len(sp.hits_xy_m) == 0:
+                    skipped += 1
+                else:
+                    pts = sp.hits_xy_m[:: cfg.beam_stride]
+                    if offsets is None:
+                        corr = map_correlation(pts, poses, grid_map.occupied_flat, grid_map.spec)
+                    else:
+                        corr, moved = search_correlation(pts, poses, grid_map.occupied_flat, grid_map.spec, offsets)
+                        poses = poses + moved
+                    log_w = update_log_weights(log_w, corr, cfg.temperature)
+                    best = int(np.argmax(log_w))
+                    est = poses[best].copy()
+                    track.append(est)
+                    t3 = time.perf_counter()
+                    t["update_s"] += t3 - t2
+                    grid_map.update(_to_world(est, sp.origin_xy_m), _to_world(est, sp.vertices_xy_m), _to_world(est, sp.hits_xy_m))
+                    t4 = time.perf_counter()
+                    t["map_s"] += t4 - t3
+                    w = weights_from_log(log_w)
+                    neff = float(1.0 / np.dot(w, w))
+                    do_resample = neff < cfg.resample_threshold * n
+                    if do_resample:
+                        idx = resample(w, rng)
+                        hit = np.flatnonzero(idx == best)
+                        if len(hit):  # a copy of the heaviest particle first: the estimate stays put
+                            idx[hit[0]], idx[0] = idx[0], idx[hit[0]]
+                        poses = poses[idx]
+                        log_w = np.full(n, -math.log(n))
+                    t["resample_s"] += time.perf_counter() - t4
+                    u_scans.append(k)
+                    u_neff.append(neff)
+                    u_wmax.append(float(w[best]))
+                    u_corr.append(float(np.max(corr)))
+                    u_res.append(do_resample)
+            pose_out[k] = poses[int(np.argmax(log_w))]
+            if k in snaps_wanted:
+                snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    t["wall_s"] = time.perf_counter() - t_start
+    return SlamResult(
+        pose=pose_out,
+        stamps_s=np.asarray(log.stamps_s, dtype=np.float64).copy(),
+        track=np.array(track).reshape(-1, 3),
+        logodds=grid_map.logodds,
+        grid=grid_map.spec,
+        update_scans=np.array(u_scans, dtype=np.int64),
+        neff=np.array(u_neff, dtype=np.float64),
+        max_weight=np.array(u_wmax, dtype=np.float64),
+        corr_max=np.array(u_corr, dtype=np.float64),
+        resampled=np.array(u_res, dtype=bool),
+        skipped_updates=skipped,
+        timings=t,
+        snapshots=snapshots,
+        config=cfg,
+    )

@@ -1,0 +1,60 @@
+import numpy as np
+import pytest
+
+from pfslam.geometry import se2_compose, wrap_angle
+from pfslam.motion import noise_vector, predict_additive, predict_se2
+
+
+def test_additive_without_noise_adds_the_delta_in_the_odometry_frame():
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, np.pi / 2]])
+    out = predict_additive(poses, [0.5, -0.1, 0.2], 0.0, np.random.default_rng(0))
+    assert np.allclose(out, poses + [0.5, -0.1, 0.2])
+    assert out is not poses
+
+
+def test_additive_noise_statistics_per_axis():
+    rng = np.random.default_rng(1)
+    out = predict_additive(np.zeros((200_000, 3)), [0.0, 0.0, 0.0], [0.01, 0.02, 0.03], rng)
+    assert np.allclose(out.std(axis=0), [0.01, 0.02, 0.03], rtol=0.02)
+    assert np.allclose(out.mean(axis=0), 0.0, atol=3e-4)
+
+
+def test_se2_moves_each_particle_along_its_own_heading():
+    poses = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, np.pi / 2], [1.0, 1.0, np.pi]])
+    inc = np.array([1.0, 0.0, 0.1])
+    out = predict_se2(poses, inc, 0.0, np.random.default_rng(0))
+    assert np.allclose(out, se2_compose(poses, inc))
+    assert np.allclose(out[1, :2], [0.0, 1.0]) and np.allclose(out[2, :2], [0.0, 1.0])
+
+
+def test_se2_noise_is_in_the_body_frame_and_grows_with_motion():
+    rng = np.random.default_rng(2)
+    n = 100_000
+    poses = np.tile([0.0, 0.0, np.pi / 2], (n, 1))  # facing +y: body x is world y
+    out = predict_se2(poses, [0.0, 0.0, 0.0], [0.01, 0.03, 0.0], rng)
+    assert np.allclose(out[:, :2].std(axis=0), [0.03, 0.01], rtol=0.03)
+    out = predict_se2(poses, [2.0, 0.0, 0.0], 0.0, rng, noise_per_motion=[0.05, 0.0, 0.0])
+    assert out[:, 1].std() == pytest.approx(0.1, rel=0.03)
+
+
+def test_yaw_is_wrapped():
+    out = predict_additive([[0.0, 0.0, 3.1]], [0.0, 0.0, 0.1], 0.0, np.random.default_rng(0))
+    assert out[0, 2] == pytest.approx(wrap_angle(3.2))
+
+
+def test_same_seed_same_particles():
+    a = predict_se2(np.zeros((10, 3)), [0.1, 0, 0], 0.03, np.random.default_rng(0))
+    b = predict_se2(np.zeros((10, 3)), [0.1, 0, 0], 0.03, np.random.default_rng(0))
+    assert np.array_equal(a, b)
+
+
+def test_bad_noise_and_shapes_are_refused():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="non-negative"):
+        predict_additive(np.zeros((2, 3)), [0, 0, 0], -0.1, rng)
+    with pytest.raises(ValueError, match="3-vector"):
+        noise_vector([0.1, 0.1])
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        predict_se2(np.zeros((2, 2)), [0, 0, 0], 0.1, rng)
+    with pytest.raises(ValueError, match=r"\(3,\)"):
+        predict_additive(np.zeros((2, 3)), [0, 0], 0.1, rng)
