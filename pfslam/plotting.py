@@ -228,3 +228,251 @@ def plot_overview(
     if title is not None:
         ax.set_title(title)
     return fig
+
+
+# --- chapters 4 and 6: weights and correlations, the log-odds map ---------------------------------
+
+
+def plot_weighted_particles(
+    poses: ArrayLike,
+    weights: ArrayLike,
+    ax: Axes | None = None,
+    true_pose: ArrayLike | None = None,
+    title: str | None = None,
+    cmap: str = "viridis",
+    size: float = 60.0,
+) -> Figure:
+    """Particles coloured by weight (log scale), the heaviest drawn on top and largest.
+
+    Parameters
+    ----------
+    poses : (N, 3) array_like of float
+        Particles ``[x_m, y_m, yaw_rad]``, map frame.
+    weights : (N,) array_like of float
+        Normalised weights (non-negative). Colours show ``log10`` of the weight, floored at 1e-12.
+    ax : Axes, optional
+        E.g. an axes that already shows the map (:func:`plot_slam_map`).
+    true_pose : (3,) array_like of float, optional
+        Drawn as a red star.
+    title : str, optional
+    cmap : str
+    size : float
+        Marker area (points²) of a particle holding all the weight; others scale with ``sqrt(w / max w)``.
+
+    Returns
+    -------
+    Figure
+    """
+    p = np.asarray(poses, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"poses must have shape (N, 3), got {p.shape}")
+    if w.shape != (len(p),) or not np.all(w >= 0) or not np.all(np.isfinite(w)):
+        raise ValueError(f"weights must be ({len(p)},) finite and non-negative, got shape {w.shape}")
+    fig, ax = _axes(ax, figsize=(6.0, 5.0))
+    order = np.argsort(w)
+    logw = np.log10(np.maximum(w[order], 1e-12))
+    area = 4.0 + size * np.sqrt(w[order] / max(float(w.max()), 1e-300))
+    sc = ax.scatter(p[order, 0], p[order, 1], c=logw, s=area, cmap=cmap, vmin=-12.0, vmax=0.0,
+                    edgecolors="white", linewidths=0.3, zorder=3)
+    fig.colorbar(sc, ax=ax, shrink=0.8, label="log10 weight")
+    if true_pose is not None:
+        t = np.asarray(true_pose, dtype=np.float64)
+        ax.plot(t[0], t[1], "*", color="tab:red", ms=12, mec="white", zorder=4, label="true pose")
+        ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_correlation_surface(
+    surface: ArrayLike,
+    half_width_m: float,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """A correlation surface over ``(dx, dy)`` offsets around a pose, with its maximum marked.
+
+    Parameters
+    ----------
+    surface : (n, n) array_like of float
+        ``surface[i, j]`` is the correlation at ``dy = -h + i·step``, ``dx = -h + j·step``
+        (row from y, column from x, as the grid convention), ``n = 2·(h / step) + 1``.
+    half_width_m : float
+        ``h``: the largest offset, metres.
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Figure
+    """
+    s = np.asarray(surface, dtype=np.float64)
+    if s.ndim != 2 or s.shape[0] != s.shape[1] or s.shape[0] % 2 != 1:
+        raise ValueError(f"surface must be square with an odd side, got {s.shape}")
+    n = s.shape[0]
+    step = 2.0 * half_width_m / (n - 1) if n > 1 else 1.0
+    ext = (-half_width_m - step / 2, half_width_m + step / 2, -half_width_m - step / 2, half_width_m + step / 2)
+    fig, ax = _axes(ax, figsize=(5.0, 4.2))
+    im = ax.imshow(s, origin="lower", extent=ext, cmap="magma", interpolation="nearest")
+    fig.colorbar(im, ax=ax, shrink=0.85, label="correlation (end points on occupied cells)")
+    i, j = np.unravel_index(int(np.argmax(s)), s.shape)
+    ax.plot(-half_width_m + j * step, -half_width_m + i * step, "c+", ms=12, mew=2, label=f"max {s.max():.0f}")
+    ax.plot(0.0, 0.0, "wx", ms=8, mew=1.5, label=f"zero offset {s[n // 2, n // 2]:.0f}")
+    ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("dx (m)")
+    ax.set_ylabel("dy (m)")
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_neff_vs_temperature(
+    temperatures: ArrayLike,
+    neff: ArrayLike,
+    particles: int,
+    ax: Axes | None = None,
+    threshold: float | None = 0.25,
+) -> Figure:
+    """``N_eff / N`` after one update against the softmax temperature (log x axis).
+
+    Parameters
+    ----------
+    temperatures : (M,) array_like of float
+        Positive temperatures.
+    neff : (M,) array_like of float
+        ``N_eff`` after the update at each temperature.
+    particles : int
+        ``N``.
+    ax : Axes, optional
+    threshold : float or None
+        Resampling threshold as a fraction of ``N``, drawn as a dotted line (the study: 0.25).
+
+    Returns
+    -------
+    Figure
+    """
+    t = np.asarray(temperatures, dtype=np.float64)
+    ne = np.asarray(neff, dtype=np.float64)
+    if t.shape != ne.shape or t.ndim != 1 or not np.all(t > 0):
+        raise ValueError(f"temperatures and neff must be matching 1-D arrays, temperatures > 0; got {t.shape}, {ne.shape}")
+    fig, ax = _axes(ax, figsize=(6.0, 3.2))
+    ax.semilogx(t, ne / particles, "o-", color="tab:blue", ms=3, label="$N_{eff}$ / N after one update")
+    ax.axvline(1.0, color="tab:red", lw=1, ls="--", label="T = 1 (the study)")
+    if threshold is not None:
+        ax.axhline(threshold, color="0.3", ls=":", lw=1, label="resampling threshold")
+    ax.set_xlabel("temperature T")
+    ax.set_ylabel("$N_{eff}$ / N")
+    ax.set_ylim(0.0, 1.05)
+    ax.legend(loc="upper left", fontsize="small")
+    return fig
+
+
+def plot_cell_values(
+    values: ArrayLike,
+    ax: Axes | None = None,
+    polygon_cells: ArrayLike | None = None,
+    title: str | None = None,
+    vmax: float | None = None,
+) -> Figure:
+    """A small grid with each cell's value written in it, row 0 at the bottom (the grid convention).
+
+    Meant for toy grids (up to ~15 × 15) that show what one map update does.
+
+    Parameters
+    ----------
+    values : (R, C) array_like of float
+        E.g. log-odds; shown with a diverging map (negative/free dark, positive/occupied light).
+    ax : Axes, optional
+    polygon_cells : (M, 2) array_like of int, optional
+        Polygon vertices as ``[row, col]``, drawn as a closed outline through the cell centres.
+    title : str, optional
+    vmax : float, optional
+        Colour limit ``±vmax``; default the largest ``|value|`` (or 1).
+
+    Returns
+    -------
+    Figure
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim != 2:
+        raise ValueError(f"values must be 2-D, got shape {v.shape}")
+    lim = float(vmax) if vmax is not None else max(float(np.abs(v).max()), 1.0)
+    fig, ax = _axes(ax, figsize=(0.5 * v.shape[1] + 1.5, 0.5 * v.shape[0] + 1.0))
+    ax.imshow(v, origin="lower", cmap="gray", vmin=-lim, vmax=lim, interpolation="nearest")
+    for (r, c), x in np.ndenumerate(v):
+        ax.text(c, r, f"{x:g}", ha="center", va="center", fontsize=8, color="black" if x > 0 else "white")
+    if polygon_cells is not None:
+        pc = np.asarray(polygon_cells, dtype=np.float64).reshape(-1, 2)
+        closed = np.concatenate([pc, pc[:1]])
+        ax.plot(closed[:, 1], closed[:, 0], "-o", color="tab:orange", lw=1.2, ms=3)  # x = col, y = row
+    ax.set_xticks(range(v.shape[1]))
+    ax.set_yticks(range(v.shape[0]))
+    ax.set_xlabel("col (x)")
+    ax.set_ylabel("row (y)")
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_map_vs_truth(
+    logodds: ArrayLike,
+    grid: GridSpec,
+    truth_occupied: ArrayLike,
+    truth_grid: GridSpec,
+    truth_observed: ArrayLike | None = None,
+    occupied_threshold: float = 0.0,
+    tolerance_cells: int = 1,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """The study's gray map with the true walls it missed in red (the recall side of ``map_scores``).
+
+    A true occupied cell (only the ``truth_observed`` ones, when given) is *missed* when no estimated
+    occupied cell (log-odds above ``occupied_threshold``) lies within ``tolerance_cells`` of its centre,
+    as in :func:`pfslam.metrics.map_scores`.
+
+    Parameters
+    ----------
+    logodds : (R, C) array_like of float
+        Estimated map on ``grid``.
+    grid : GridSpec
+    truth_occupied : (R', C') array_like of bool
+        True occupied cells on ``truth_grid`` (same resolution).
+    truth_grid : GridSpec
+    truth_observed : (R', C') array_like of bool, optional
+    occupied_threshold : float
+    tolerance_cells : int
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Figure
+    """
+    from scipy import ndimage
+
+    lo = np.asarray(logodds, dtype=np.float64)
+    if lo.shape != grid.shape:
+        raise ValueError(f"logodds has shape {lo.shape}, but its grid is {grid.shape}")
+    occ = np.asarray(truth_occupied, dtype=bool)
+    if occ.shape != truth_grid.shape:
+        raise ValueError(f"truth_occupied has shape {occ.shape}, but its grid is {truth_grid.shape}")
+    want = occ if truth_observed is None else occ & np.asarray(truth_observed, dtype=bool)
+    k = 2 * tolerance_cells + 1
+    est = lo > occupied_threshold
+    near = est if tolerance_cells == 0 else ndimage.binary_dilation(est, structure=np.ones((k, k), dtype=bool))
+    xy = truth_grid.cell_to_world(np.argwhere(want))
+    cells = grid.world_to_cell(xy)
+    inside = grid.contains(cells)
+    found = np.zeros(len(xy), dtype=bool)
+    found[inside] = near[cells[inside, 0], cells[inside, 1]]
+    fig = plot_slam_map(lo, grid, ax=ax, title=title)
+    ax = fig.axes[0] if ax is None else ax
+    ax.plot(xy[~found, 0], xy[~found, 1], "s", color="tab:red", ms=1.5, mew=0,
+            label=f"missed true cells ({int((~found).sum())} of {len(xy)})")
+    ax.legend(loc="upper right", fontsize="small")
+    return fig
