@@ -37,3 +37,42 @@ report: data
 
 clean:
 	rm -rf build book/_build
+
+# --- The book (Jupyter Book 1, offline and self-contained) and the papermill report -------------------
+# book/package-lock.json pins the browser scripts (ipywidgets embed manager, MathJax 3); `npm ci`
+# installs exactly those, scripts/vendor_book.py copies what the HTML loads into book/_vendor/.
+NPM ?= npm
+BOOK_NODE := book/node_modules/.package-lock.json
+BOOK_VENDOR := book/_vendor/VERSIONS.json
+# chapters find the generated data sets here (papermill kernels inherit the environment)
+export PFSLAM_SIM_DIR := $(abspath $(SIM_DIR))
+
+.PHONY: vendor book references clean-book
+
+$(BOOK_NODE): book/package.json book/package-lock.json
+	cd book && $(NPM) ci --ignore-scripts --no-audit --no-fund
+	touch $@
+
+$(BOOK_VENDOR): $(BOOK_NODE) scripts/vendor_book.py
+	$(PY) scripts/vendor_book.py book
+
+vendor: $(BOOK_VENDOR)
+
+# execute every chapter on its defaults (papermill), then build the HTML with execution off, -W
+book: venv vendor
+	$(PY) -m pfslam.report book
+
+# ... and every chapter once per report data set, one report page per data set
+report: venv vendor
+	$(PY) -m pfslam.report report
+
+# overwrite tests/references/ with fresh executions: only on purpose, then review and commit them
+references: venv
+	$(PY) -m pfslam.report references
+
+# the browser test and the reproduction test use the freshly built book
+test: book
+
+clean: clean-book
+clean-book:
+	rm -rf book/_generated book/_vendor

@@ -389,6 +389,35 @@ class Layout:
         return Chapter.from_notebook(source)
 
 
+def source_digest(layout: Layout, chapter: Chapter, parameters: Mapping[str, Any] | None = None) -> str:
+    """SHA-256 of what an execution depends on: the notebook, the package sources, data dir, parameters.
+
+    Written as ``SOURCE_SHA256`` beside an execution's figures, so that the reproduction test can
+    reuse a fresh ``make book`` execution instead of running the notebook a second time.
+    """
+    import hashlib
+
+    h = hashlib.sha256()
+    h.update(chapter.source.read_bytes())
+    package = layout.repo / "pfslam"
+    for f in sorted(package.rglob("*")):
+        if f.is_file() and f.suffix in {".py", ".json"} and "__pycache__" not in f.parts:
+            h.update(str(f.relative_to(package)).encode() + b"\0" + f.read_bytes())
+    from .data import data_dir
+
+    h.update(json.dumps([str(data_dir()), os.environ.get("PFSLAM_SIM_DIR"), dict(parameters or {})], sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def fresh_execution(layout: Layout, chapter: Chapter) -> Path | None:
+    """``build/executed/<chapter>`` when it was executed from exactly the current sources, else ``None``."""
+    run = layout.executed / chapter.name
+    stamp = run / "SOURCE_SHA256"
+    if stamp.exists() and stamp.read_text().strip() == source_digest(layout, chapter):
+        return run
+    return None
+
+
 def _missing_data(chapter: Chapter) -> Path | None:
     """The absent data folder a chapter needs, or ``None`` when it can run."""
     from .data import data_dir
@@ -461,7 +490,9 @@ def execute_book_chapters(layout: Layout, log: Any = print) -> dict[str, float]:
             (layout.generated / f"{name}.md").write_text(_no_data_page(chapter, missing))
             continue
         t0 = time.perf_counter()
+        digest = source_digest(layout, chapter)
         out = execute(chapter, layout.executed / f"{name}.ipynb", layout.executed / name)
+        (layout.executed / name / "SOURCE_SHA256").write_text(digest + "\n")
         times[name] = time.perf_counter() - t0
         log(f"[report] executed {name} in {times[name]:.1f} s")
         make_offline(out)

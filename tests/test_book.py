@@ -1,0 +1,174 @@
+"""The book's configuration and its built HTML, without a browser (see test_browser.py for that).
+
+Configuration checks always run. Checks of the built HTML need ``make book`` (``make test`` runs it
+first): skipped with the reason when it is absent, failed under CI.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+
+import nbformat
+import pytest
+import yaml
+
+from pfslam import report
+
+REPO = Path(__file__).resolve().parent.parent
+BOOK = REPO / "book"
+HTML = BOOK / "_build" / "html"
+REMOTE_RESOURCE = re.compile(r'<(script|link|img|iframe|source|video|audio|embed)\b[^>]*?\b(src|href)\s*=\s*["\']?((?:https?:)?//[^"\' >]+)', re.I)
+
+
+def _config() -> dict:
+    return yaml.safe_load((BOOK / "_config.yml").read_text())
+
+
+def test_build_never_executes_and_loads_nothing_remote() -> None:
+    cfg = _config()
+    assert cfg["execute"]["execute_notebooks"] == "off"
+    assert cfg["only_build_toc_files"] is True
+    assert cfg["launch_buttons"]["thebe"] is False and not cfg["launch_buttons"]["binderhub_url"]
+    sphinx = cfg["sphinx"]["config"]
+    assert "sphinx_thebe" not in sphinx["extensions"]
+    assert "://" not in sphinx["mathjax_path"]
+    assert sphinx["nb_ipywidgets_js"] and all("://" not in url for url in sphinx["nb_ipywidgets_js"])
+    static = [BOOK / d for d in sphinx["html_static_path"]]
+    assert BOOK / "_vendor" in static
+    assert not (BOOK / "_static").exists(), "vendored files go to book/_vendor (git-ignored), not _static"
+
+
+def test_toc_points_only_at_generated_copies() -> None:
+    """Chapters come from _generated/ (executed copies); every one has a clean source in notebooks/."""
+    toc = (BOOK / "_toc.yml").read_text()
+    files = re.findall(r"(?:file|glob):\s*(\S+)", toc)
+    assert files and all(f.startswith("_generated/") for f in files), files
+    for name in report.toc_chapters(BOOK):
+        assert (REPO / "notebooks" / f"{name}.ipynb").exists()
+
+
+def test_browser_scripts_are_pinned() -> None:
+    """package.json pins exact versions and package-lock.json holds exactly those."""
+    pkg = json.loads((BOOK / "package.json").read_text())
+    lock = json.loads((BOOK / "package-lock.json").read_text())
+    assert set(pkg["dependencies"]) == {"@jupyter-widgets/html-manager", "mathjax"}
+    for name, version in pkg["dependencies"].items():
+        assert re.fullmatch(r"\d+\.\d+\.\d+", version), f"{name} must be pinned exactly, got {version!r}"
+        entry = lock["packages"][f"node_modules/{name}"]
+        assert entry["version"] == version and entry["integrity"].startswith("sha512-")
+    assert pkg["dependencies"]["mathjax"].startswith("3.")
+
+
+def test_make_offline_strips_the_player_stylesheet_and_rejects_other_remote_loads(tmp_path: Path) -> None:
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x")])
+    player = '<link rel="stylesheet"\nhref="https://maxcdn.bootstrapcdn.com/font-awesome/4.4.0/css/font-awesome.min.css">\n<div class="animation"></div>'
+    nb.cells[0].outputs = [nbformat.v4.new_output("display_data", data={"text/html": player})]
+    path = tmp_path / "a.ipynb"
+    nbformat.write(nb, path)
+    assert report.make_offline(path) == 1
+    html = nbformat.read(path, as_version=4).cells[0].outputs[0].data["text/html"]
+    assert "maxcdn" not in html and 'class="animation"' in html
+    nb.cells[0].outputs = [nbformat.v4.new_output("display_data", data={"text/html": '<script src="https://cdn.example/x.js"></script>'})]
+    nbformat.write(nb, path)
+    with pytest.raises(ValueError, match="cell 0 .*remote"):
+        report.make_offline(path)
+
+
+def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
+    """One page per data set with its figures and metrics; a summary table across data sets."""
+    import matplotlib.pyplot as plt
+
+    repo = tmp_path / "repo"
+    (repo / "book").mkdir(parents=True)
+    (repo / "notebooks").mkdir()
+    (repo / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: _generated/07_filter\n")
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# The full filter")])
+    nb.metadata["pfslam"] = {"report_datasets": ["data_0", "data_1"]}
+    nbformat.write(nb, repo / "notebooks" / "07_filter.ipynb")
+    layout = report.Layout(repo)
+    runs = {}
+    for k, ds in enumerate(["data_0", "data_1"]):
+        run = tmp_path / ds
+        fig, ax = plt.subplots()
+        report.save_figure(fig, "final_map", run)
+        plt.close(fig)
+        report.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
+        runs[ds] = {"07_filter": run}
+    report.write_report_pages(layout, runs)
+    summary = (layout.generated / "report" / "index.md").read_text()
+    assert "## The full filter" in summary and "| [data_1](data/data_1.md) | 0.2 |" in summary
+    page = (layout.generated / "report" / "data" / "data_0.md").read_text()
+    assert page.startswith("# data_0") and "```{figure} data_0/07_filter--final_map.png" in page
+    assert (layout.generated / "report" / "data" / "data_0" / "07_filter--final_map.png").exists()
+    assert "| ate_rmse_m | 0.1 |" in page
+
+
+def test_a_chapter_without_its_data_becomes_a_page_that_says_how_to_get_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("PFSLAM_DATA_DIR", str(tmp_path / "nowhere"))
+    src = tmp_path / "08_benchmark.ipynb"
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# The real benchmark")])
+    nb.metadata["pfslam"] = {"requires_data": "freiburg"}
+    nbformat.write(nb, src)
+    chapter = report.Chapter.from_notebook(src)
+    missing = report._missing_data(chapter)
+    assert missing == tmp_path / "nowhere" / "freiburg"
+    page = report._no_data_page(chapter, missing)
+    assert page.startswith("# The real benchmark") and "make report DATA_DIR=" in page
+
+
+def test_bad_chapter_metadata_is_named(tmp_path: Path) -> None:
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["pfslam"] = {"report_datasets": "data_0"}
+    nbformat.write(nb, tmp_path / "x.ipynb")
+    with pytest.raises(ValueError, match=r"x\.ipynb: metadata\.pfslam\.report_datasets"):
+        report.Chapter.from_notebook(tmp_path / "x.ipynb")
+
+
+# --- the built HTML ---------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def built() -> Path:
+    if not (HTML / "index.html").exists():
+        why = f"the book is not built ({HTML} missing; run `make book`)"
+        if os.environ.get("CI", "").lower() in {"1", "true", "yes"}:
+            pytest.fail(why + " — under CI `make test` builds it first")
+        pytest.skip(why)
+    return HTML
+
+
+def test_built_pages_load_no_remote_resource(built: Path) -> None:
+    offenders = []
+    for page in sorted(built.rglob("*.html")):
+        for m in REMOTE_RESOURCE.finditer(page.read_text()):
+            offenders.append(f"{page.relative_to(built)}: <{m.group(1)} {m.group(2)}={m.group(3)}>")
+    assert offenders == []
+
+
+def test_vendored_scripts_are_in_the_build(built: Path) -> None:
+    static = built / "_static"
+    assert (static / "html-manager" / "embed.js").stat().st_size > 100_000
+    assert list((static / "html-manager").glob("*.woff2")), "the widget icon fonts load relative to embed.js"
+    assert (static / "mathjax" / "tex-mml-chtml.js").exists()
+    assert list((static / "mathjax" / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))
+    assert (static / "mathjax2-shim.js").exists()
+
+
+@pytest.mark.parametrize("name", report.toc_chapters(BOOK))
+def test_chapter_page_embeds_its_widget_state(built: Path, name: str) -> None:
+    page = built / "_generated" / f"{name}.html"
+    assert page.exists(), f"{page} was not built"
+    html = page.read_text()
+    executed = nbformat.read(BOOK / "_generated" / f"{name}.ipynb", as_version=4)
+    if "widgets" in executed.metadata:
+        assert 'type="application/vnd.jupyter.widget-state+json"' in html
+        assert re.search(r'<script src="[./]*_static/html-manager/embed\.js', html)
+    assert "mathjax/tex-mml-chtml.js" in html
+    # display-only cells are hidden: the tagged cells' source is not shown as plain code
+    for cell in executed.cells:
+        if "remove-input" in cell.metadata.get("tags", []):
+            first = cell.source.strip().splitlines()[-1]
+            assert f">{first}<" not in html
