@@ -22,6 +22,8 @@ Both do nothing when ``$PFSLAM_REPORT_DIR`` is unset (a person exploring the not
 A chapter says where it belongs in notebook metadata (``metadata.pfslam``, all optional)::
 
     {"report_datasets": ["data_0", "data_1"],   # executed once per data set for the report pages
+     "report_variants": {"n1200": {"particles": 1200},    # optional: once per data set and variant,
+                         "n2000": {"particles": 2000}},   # with these parameters besides `dataset`
      "requires_data": "freiburg"}               # a folder under $PFSLAM_DATA_DIR; without it the
                                                 # chapter is replaced by a page saying how to get it
 
@@ -265,6 +267,16 @@ class Chapter:
     report_datasets: tuple[str, ...] = ()
     requires_data: str | None = None
     title: str = ""
+    report_variants: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+    def report_runs(self) -> list[tuple[str, str, dict[str, Any]]]:
+        """``(dataset, run name, parameters)`` of every report execution, in order.
+
+        The run name is the chapter's name, plus ``--<variant>`` when the chapter has variants.
+        """
+        variants = self.report_variants or {"": {}}
+        return [(ds, self.name + (f"--{v}" if v else ""), {"dataset": ds, **dict(params)})
+                for ds in self.report_datasets for v, params in variants.items()]
 
     @classmethod
     def from_notebook(cls, source: str | os.PathLike[str]) -> Chapter:
@@ -280,6 +292,12 @@ class Chapter:
         requires = meta.get("requires_data")
         if requires is not None and not isinstance(requires, str):
             raise ValueError(f"{path}: metadata.pfslam.requires_data must be a folder name, got {requires!r}")
+        variants = meta.get("report_variants", {})
+        if not isinstance(variants, dict) or not all(
+            isinstance(k, str) and _NAME.match(k) and isinstance(v, dict) and "dataset" not in v for k, v in variants.items()
+        ):
+            raise ValueError(f"{path}: metadata.pfslam.report_variants must map names to parameter objects "
+                             f"(without 'dataset'), got {variants!r}")
         title = path.stem
         for cell in nb.get("cells", []):
             if cell.get("cell_type") == "markdown":
@@ -288,7 +306,7 @@ class Chapter:
                 if m:
                     title = m.group(1).strip()
                     break
-        return cls(path.stem, path, tuple(datasets), requires, title)
+        return cls(path.stem, path, tuple(datasets), requires, title, variants)
 
 
 def toc_chapters(book_dir: str | os.PathLike[str]) -> list[str]:
@@ -501,18 +519,18 @@ def execute_book_chapters(layout: Layout, log: Any = print) -> dict[str, float]:
 
 
 def execute_report(layout: Layout, log: Any = print) -> dict[str, dict[str, Path]]:
-    """Execute each chapter once per report data set; ``{dataset: {chapter: report dir}}``."""
+    """Execute each chapter once per report data set (and variant); ``{dataset: {run name: report dir}}``."""
     runs: dict[str, dict[str, Path]] = {}
     for name in toc_chapters(layout.book):
         chapter = layout.chapter(name)
         if _missing_data(chapter) is not None:
             continue
-        for dataset in chapter.report_datasets:
+        for dataset, run_name, parameters in chapter.report_runs():
             root = layout.executed / "report" / dataset
             t0 = time.perf_counter()
-            execute(chapter, root / f"{name}.ipynb", root / name, parameters={"dataset": dataset})
-            log(f"[report] executed {name} on {dataset} in {time.perf_counter() - t0:.1f} s")
-            runs.setdefault(dataset, {})[name] = root / name
+            execute(chapter, root / f"{run_name}.ipynb", root / run_name, parameters=parameters)
+            log(f"[report] executed {run_name} on {dataset} in {time.perf_counter() - t0:.1f} s")
+            runs.setdefault(dataset, {})[run_name] = root / run_name
     return runs
 
 
@@ -537,15 +555,17 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
               "data set. The tables gather the metrics that the chapters recorded.", ""]
     # summary: one table per chapter, a row per data set
     for name, chapter in chapters.items():
-        per_ds = {ds: load_metrics(d[name]) for ds, d in runs.items() if name in d}
-        if not per_ds:
+        rows = [(ds, run_name, load_metrics(d)) for ds, by_run in runs.items() for run_name, d in by_run.items()
+                if _chapter_of(run_name) == name]
+        if not rows:
             continue
-        keys = sorted({k for m in per_ds.values() for k in m})
+        keys = sorted({k for _, _, m in rows for k in m})
         lines += [f"## {chapter.title}", ""]
         if keys:
-            lines += ["| data set | " + " | ".join(keys) + " |", "|---" * (len(keys) + 1) + "|"]
-            for ds, m in per_ds.items():
-                lines.append(f"| [{ds}](data/{ds}.md) | " + " | ".join(_fmt(m.get(k)) for k in keys) + " |")
+            lines += ["| data set | run | " + " | ".join(keys) + " |", "|---" * (len(keys) + 2) + "|"]
+            for ds, run_name, m in rows:
+                variant = run_name.partition("--")[2] or "—"
+                lines.append(f"| [{ds}](data/{ds}.md) | {variant} | " + " | ".join(_fmt(m.get(k)) for k in keys) + " |")
             lines.append("")
     missing = [c for c in chapters.values() if c.requires_data is not None and _missing_data(c) is not None]
     for chapter in missing:
@@ -557,7 +577,8 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
     for ds, chapter_dirs in runs.items():
         page = [f"# {ds}", ""]
         for name, run_dir in chapter_dirs.items():
-            page += [f"## {chapters[name].title}", ""]
+            variant = name.partition("--")[2]
+            page += [f"## {chapters[_chapter_of(name)].title}" + (f" ({variant})" if variant else ""), ""]
             figs = sorted((run_dir / "figures").glob("*.png"))
             (report / "data" / ds).mkdir(exist_ok=True)
             for png in figs:
@@ -568,6 +589,10 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
             if metrics:
                 page += ["| metric | value |", "|---|---|"] + [f"| {k} | {_fmt(v)} |" for k, v in metrics.items()] + [""]
         (report / "data" / f"{ds}.md").write_text("\n".join(page))
+
+
+def _chapter_of(run_name: str) -> str:
+    return run_name.partition("--")[0]
 
 
 def _fmt(v: float | None) -> str:

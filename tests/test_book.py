@@ -99,7 +99,7 @@ def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
         runs[ds] = {"07_filter": run}
     report.write_report_pages(layout, runs)
     summary = (layout.generated / "report" / "index.md").read_text()
-    assert "## The full filter" in summary and "| [data_1](data/data_1.md) | 0.2 |" in summary
+    assert "## The full filter" in summary and "| [data_1](data/data_1.md) | — | 0.2 |" in summary
     page = (layout.generated / "report" / "data" / "data_0.md").read_text()
     assert page.startswith("# data_0") and "```{figure} data_0/07_filter--final_map.png" in page
     assert (layout.generated / "report" / "data" / "data_0" / "07_filter--final_map.png").exists()
@@ -172,3 +172,20 @@ def test_chapter_page_embeds_its_widget_state(built: Path, name: str) -> None:
         if "remove-input" in cell.metadata.get("tags", []):
             first = cell.source.strip().splitlines()[-1]
             assert f">{first}<" not in html
+
+
+def test_report_runs_cover_every_data_set_and_variant(tmp_path: Path) -> None:
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# Filter")])
+    nb.metadata["pfslam"] = {"report_datasets": ["data_0", "data_4"],
+                             "report_variants": {"n1200": {"particles": 1200}, "n2000": {"particles": 2000}}}
+    nbformat.write(nb, tmp_path / "07_filter.ipynb")
+    runs = report.Chapter.from_notebook(tmp_path / "07_filter.ipynb").report_runs()
+    assert runs == [
+        ("data_0", "07_filter--n1200", {"dataset": "data_0", "particles": 1200}),
+        ("data_0", "07_filter--n2000", {"dataset": "data_0", "particles": 2000}),
+        ("data_4", "07_filter--n1200", {"dataset": "data_4", "particles": 1200}),
+        ("data_4", "07_filter--n2000", {"dataset": "data_4", "particles": 2000}),
+    ]
+    nb.metadata["pfslam"] = {"report_datasets": ["data_0"]}
+    nbformat.write(nb, tmp_path / "07_filter.ipynb")
+    assert report.Chapter.from_notebook(tmp_path / "07_filter.ipynb").report_runs() == [("data_0", "07_filter", {"dataset": "data_0"})]
