@@ -59,7 +59,7 @@ class HeadStats:
 #: Per data set, from the real recordings (see ``thor-joint/README.md`` of the shared data).
 HEAD_STATS: dict[str, HeadStats] = {
     "data_0": HeadStats(322.17, (0.013, 0.19, 0.10), 70.0, 0.71, 1, 0.0, 0, 3e-5, start_unix_s=1230769061.9),
-    "data_1": HeadStats(854.52, (0.0, 0.015, 0.03), 120.0, 0.0, 0, 0.022, 6, 5e-4, start_unix_s=1425762818.4),
+    "data_1": HeadStats(854.52, (0.0, 0.015, 0.03), 120.0, 0.0, 0, 0.022, 6, 1e-4, start_unix_s=1425762818.4),
     "data_2": HeadStats(310.37, (0.0,), 1e9, 0.0, 0, 0.0, 0, 6e-5, start_unix_s=1426613272.3),
     "data_3": HeadStats(295.21, (0.28, 0.37, 0.19, 0.54, 0.63), 25.0, 0.63, 2, 0.436, 3, 2e-4,
                         start_unix_s=1426800945.1),
@@ -127,6 +127,8 @@ def synthetic_head_motion(dataset: str, rng: np.random.Generator,
         base = float(np.interp(t0, t, pitch))
         bump = _ramp_track(t, [0.0, t0, t0 + length], [0.0, st.look_down_rad - base, 0.0], st.rate_rad_s)
         pitch = pitch + bump
+    top = max(max(st.pitch_levels_rad), st.look_down_rad)
+    pitch = np.minimum(pitch, top)  # a look-down during a level change does not overshoot
     yaw = np.zeros_like(t)
     for _ in range(st.glances):
         t0 = float(rng.uniform(0.1, 0.9) * dur)
