@@ -118,9 +118,9 @@ def plot_error_over_time(
     est: ArrayLike,
     true: ArrayLike,
     dead_reckoning: ArrayLike | None = None,
-    ax: Axes | None = None,
+    axes: tuple[Axes, Axes] | None = None,
 ) -> Figure:
-    """Position error (metres) and heading error (degrees, right axis) against time since the start.
+    """Position error (metres, top) and heading error (degrees, bottom) against time since the start.
 
     Parameters
     ----------
@@ -128,29 +128,34 @@ def plot_error_over_time(
     est, true : (K, 3) array_like of float
         Estimated and true poses at those stamps.
     dead_reckoning : (K, 3) array_like of float, optional
-        Drawn beside the estimate (position error only).
-    ax : Axes, optional
+        Drawn beside the estimate, red dashed.
+    axes : (Axes, Axes), optional
+        Where to draw the position and the heading error; a new two-row figure when omitted.
     """
     t = np.asarray(stamps_s, dtype=np.float64)
     e = np.asarray(est, dtype=np.float64)
     g = np.asarray(true, dtype=np.float64)
     if e.shape != g.shape or t.shape != (len(e),):
         raise ValueError(f"stamps (K,), est and true (K, 3) must agree, got {t.shape}, {e.shape}, {g.shape}")
-    fig, ax = _axes(ax, figsize=(8.0, 3.5))
+    if axes is None:
+        fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+        ax_pos, ax_yaw = fig.subplots(2, 1, sharex=True)
+    else:
+        ax_pos, ax_yaw = axes
+        f = ax_pos.get_figure()
+        assert isinstance(f, Figure)
+        fig = f
     t0 = t - t[0]
-    ax.plot(t0, np.hypot(e[:, 0] - g[:, 0], e[:, 1] - g[:, 1]), color=TRACK_COLOUR, label="position error, estimate")
+    paths = [(e, TRACK_COLOUR, "estimate", "-")]
     if dead_reckoning is not None:
-        d = np.asarray(dead_reckoning, dtype=np.float64)
-        ax.plot(t0, np.hypot(d[:, 0] - g[:, 0], d[:, 1] - g[:, 1]), "--", color=DEAD_RECKONING_COLOUR,
-                label="position error, dead reckoning")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("position error (m)")
-    ax2 = ax.twinx()
-    ax2.plot(t0, np.degrees(np.abs(wrap_angle(e[:, 2] - g[:, 2]))), color="0.4", lw=0.8, alpha=0.7,
-             label="heading error, estimate")
-    ax2.set_ylabel("heading error (deg)")
-    lines = ax.get_lines() + ax2.get_lines()
-    ax.legend(lines, [str(line.get_label()) for line in lines], loc="upper left", fontsize="small")
+        paths.append((np.asarray(dead_reckoning, dtype=np.float64), DEAD_RECKONING_COLOUR, "dead reckoning", "--"))
+    for p, colour, label, style in paths:
+        ax_pos.plot(t0, np.hypot(p[:, 0] - g[:, 0], p[:, 1] - g[:, 1]), style, color=colour, lw=1.0, label=label)
+        ax_yaw.plot(t0, np.degrees(np.abs(wrap_angle(p[:, 2] - g[:, 2]))), style, color=colour, lw=0.6, label=label)
+    ax_pos.set_ylabel("position error (m)")
+    ax_yaw.set_ylabel("heading error (deg)")
+    ax_yaw.set_xlabel("time (s)")
+    ax_pos.legend(loc="upper left", fontsize="small")
     return fig
 
 
@@ -227,6 +232,199 @@ def plot_overview(
     ax.set_aspect("equal")
     if title is not None:
         ax.set_title(title)
+    return fig
+
+
+# --- chapters 1-3: joints, scans in a frame, particle clouds, drift ------------------------------
+
+
+def plot_head_angles(
+    ts_s: ArrayLike,
+    head_angles_rad: ArrayLike,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Neck yaw and head pitch, in degrees, against time since the first sample.
+
+    Parameters
+    ----------
+    ts_s : (N,) array_like of float
+        Time stamps, seconds (increasing: repair the recording first).
+    head_angles_rad : (2, N) array_like of float
+        Row 0 neck yaw, row 1 head pitch (positive looks down), radians, as in ``train_jointK.mat``.
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Figure
+    """
+    t = np.asarray(ts_s, dtype=np.float64)
+    a = np.asarray(head_angles_rad, dtype=np.float64)
+    if a.shape != (2, t.size):
+        raise ValueError(f"head_angles_rad must have shape (2, {t.size}) to match ts_s, got {a.shape}")
+    fig, ax = _axes(ax, figsize=(8.0, 2.6))
+    ax.plot(t - t[0], np.degrees(a[1]), color="tab:blue", lw=0.8, label="head pitch")
+    ax.plot(t - t[0], np.degrees(a[0]), color="tab:orange", lw=0.8, label="neck yaw")
+    ax.axhline(0.0, color="0.8", lw=0.5, zorder=0)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("angle (deg)")
+    ax.legend(loc="upper right", fontsize="small")
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_scan_points(
+    points_m: ArrayLike,
+    ax: Axes | None = None,
+    values: ArrayLike | None = None,
+    value_label: str | None = None,
+    dropped: ArrayLike | None = None,
+    origin_m: ArrayLike | None = None,
+    frame: str = "body",
+    title: str | None = None,
+    cmap: str = "viridis",
+    vmin: float | None = None,
+    vmax: float | None = None,
+) -> Figure:
+    """Scan end points seen from above, ``(x, y)`` in one frame, optionally coloured by a value.
+
+    Parameters
+    ----------
+    points_m : (B, 2+) array_like of float
+        End points ``[x_m, y_m, ...]`` in the frame named by ``frame``.
+    ax : Axes, optional
+    values : (B,) array_like of float, optional
+        Colour of each point (e.g. height above the ground, metres), with a colour bar.
+    value_label : str, optional
+        Label of the colour bar.
+    dropped : (B,) array_like of bool, optional
+        Points to draw as red crosses instead (e.g. floor hits that the ground removal drops).
+    origin_m : (2+,) array_like of float, optional
+        Where the sensor (or the body) is, drawn as a black triangle.
+    frame : str
+        Name of the frame, for the axis labels.
+    title : str, optional
+    cmap : str
+    vmin, vmax : float, optional
+        Colour limits.
+
+    Returns
+    -------
+    Figure
+    """
+    p = np.asarray(points_m, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] < 2:
+        raise ValueError(f"points_m must have shape (B, 2) or (B, 3), got {p.shape}")
+    drop = np.zeros(len(p), dtype=bool) if dropped is None else np.asarray(dropped, dtype=bool)
+    if drop.shape != (len(p),):
+        raise ValueError(f"dropped must have shape ({len(p)},), got {drop.shape}")
+    fig, ax = _axes(ax, figsize=(6.0, 5.0))
+    keep = ~drop
+    if values is None:
+        ax.plot(p[keep, 0], p[keep, 1], ".", color="tab:blue", ms=2, label="end points")
+    else:
+        v = np.asarray(values, dtype=np.float64)
+        if v.shape != (len(p),):
+            raise ValueError(f"values must have shape ({len(p)},), got {v.shape}")
+        sc = ax.scatter(p[keep, 0], p[keep, 1], c=v[keep], s=3, cmap=cmap, vmin=vmin, vmax=vmax, lw=0)
+        fig.colorbar(sc, ax=ax, shrink=0.8, label=value_label)
+    if drop.any():
+        ax.plot(p[drop, 0], p[drop, 1], "x", color="tab:red", ms=3, mew=0.8, label=f"dropped ({int(drop.sum())})")
+    if origin_m is not None:
+        o = np.asarray(origin_m, dtype=np.float64)
+        ax.plot(o[0], o[1], "^", color="black", ms=6, label="origin")
+    ax.set_xlabel(f"x (m), {frame} frame")
+    ax.set_ylabel(f"y (m), {frame} frame")
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize="small")
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_particles(
+    poses: ArrayLike,
+    ax: Axes | None = None,
+    colour: str = "tab:blue",
+    label: str | None = None,
+    arrow_m: float = 0.15,
+    max_arrows: int = 300,
+) -> Figure:
+    """A particle cloud: positions as dots, headings as short arrows (at most ``max_arrows`` of them).
+
+    Parameters
+    ----------
+    poses : (N, 3) array_like of float
+        Particles ``[x_m, y_m, yaw_rad]``.
+    ax : Axes, optional
+    colour : str
+    label : str, optional
+        Legend label of the dots.
+    arrow_m : float
+        Arrow length, metres.
+    max_arrows : int
+        Draw the heading of only the first ``max_arrows`` particles (the cloud stays readable).
+
+    Returns
+    -------
+    Figure
+    """
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"poses must have shape (N, 3), got {p.shape}")
+    fig, ax = _axes(ax, figsize=(6.0, 5.0))
+    ax.plot(p[:, 0], p[:, 1], ".", color=colour, ms=2, alpha=0.6, label=label)
+    a = p[:max_arrows]
+    ax.quiver(a[:, 0], a[:, 1], arrow_m * np.cos(a[:, 2]), arrow_m * np.sin(a[:, 2]), color=colour,
+              angles="xy", scale_units="xy", scale=1.0, width=0.003, alpha=0.5)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    return fig
+
+
+def plot_pose_errors(
+    stamps_s: ArrayLike,
+    est: ArrayLike,
+    true: ArrayLike,
+    ax: Axes | None = None,
+    label: str = "dead reckoning",
+    colour: str = DEAD_RECKONING_COLOUR,
+) -> Figure:
+    """Position error (metres, left axis) and heading error (degrees, right axis) of one path over time.
+
+    Parameters
+    ----------
+    stamps_s : (K,) array_like of float
+    est, true : (K, 3) array_like of float
+        The path (e.g. dead reckoning) and the true poses at those stamps, same frame.
+    ax : Axes, optional
+    label : str
+        Name of the path, in the legend.
+    colour : str
+
+    Returns
+    -------
+    Figure
+    """
+    t = np.asarray(stamps_s, dtype=np.float64)
+    e = np.asarray(est, dtype=np.float64)
+    g = np.asarray(true, dtype=np.float64)
+    if e.shape != g.shape or e.ndim != 2 or e.shape[1] != 3 or t.shape != (len(e),):
+        raise ValueError(f"stamps (K,), est and true (K, 3) must agree, got {t.shape}, {e.shape}, {g.shape}")
+    fig, ax = _axes(ax, figsize=(8.0, 3.2))
+    t0 = t - t[0]
+    ax.plot(t0, np.hypot(e[:, 0] - g[:, 0], e[:, 1] - g[:, 1]), color=colour, label=f"position error, {label}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("position error (m)")
+    ax2 = ax.twinx()
+    ax2.plot(t0, np.degrees(wrap_angle(e[:, 2] - g[:, 2])), color="0.4", lw=0.8, alpha=0.8,
+             label=f"heading error, {label}")
+    ax2.set_ylabel("heading error (deg)")
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [str(line.get_label()) for line in lines], loc="upper left", fontsize="small")
     return fig
 
 

@@ -77,17 +77,18 @@ def test_logodds_image_is_a_clipped_sigmoid():
     assert 0.0 < v[0, 0] < 1e-4 and 1 - 1e-4 < v[0, 3] < 1.0
 
 
-def test_error_over_time_draws_the_position_error():
+def test_error_over_time_draws_position_and_heading_errors():
     t = np.array([10.0, 11.0, 12.0])
     true = np.zeros((3, 3))
     est = np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 0.1], [0.0, 1.0, -0.2]])
     fig = plot_error_over_time(t, est, true, dead_reckoning=est * 2)
-    ax = fig.axes[0]
-    lines = ax.get_lines()
-    assert np.allclose(lines[0].get_xdata(), [0.0, 1.0, 2.0])
-    assert np.allclose(lines[0].get_ydata(), [0.0, 5.0, 1.0])
-    assert lines[1].get_color() == DEAD_RECKONING_COLOUR and np.allclose(lines[1].get_ydata(), [0.0, 10.0, 2.0])
-    assert np.allclose(fig.axes[1].get_lines()[0].get_ydata(), np.degrees([0.0, 0.1, 0.2]))
+    ax_pos, ax_yaw = fig.axes
+    pos, dr = ax_pos.get_lines()
+    assert np.allclose(pos.get_xdata(), [0.0, 1.0, 2.0])
+    assert np.allclose(pos.get_ydata(), [0.0, 5.0, 1.0])
+    assert dr.get_color() == DEAD_RECKONING_COLOUR and np.allclose(dr.get_ydata(), [0.0, 10.0, 2.0])
+    assert np.allclose(ax_yaw.get_lines()[0].get_ydata(), np.degrees([0.0, 0.1, 0.2]))
+    assert np.allclose(ax_yaw.get_lines()[1].get_ydata(), np.degrees([0.0, 0.2, 0.4]))
     with pytest.raises(ValueError, match="must agree"):
         plot_error_over_time(t[:2], est, true)
 
