@@ -137,8 +137,8 @@ def write_report(
     ``ate_rmse_aligned_m``, ``final_pose_error_m``, ``final_yaw_error_deg``, ``map_precision``,
     ``map_recall``, ``map_f1``, ``rpe_<d>m_trans_rmse_m`` / ``rpe_<d>m_rot_rmse_deg`` and the
     dead-reckoning ``dr_ate_rmse_m``, ``dr_ate_rmse_aligned_m``, ``dr_final_pose_error_m``; with
-    relations ``relations_*`` (:meth:`RelationErrors.summary`) and ``dr_relations_trans_mean_m``,
-    ``dr_relations_rot_mean_deg``. NaN is written as ``null``.
+    relations ``relations_*`` (:meth:`RelationErrors.summary`) and the dead-reckoning
+    ``dr_relations_trans_mean_m``, ``_trans_std_m``, ``_rot_mean_deg``, ``_rot_std_deg``. NaN is written as ``null``.
     """
     from .plotting import plot_error_over_time, plot_neff, plot_slam_map
 
@@ -187,8 +187,8 @@ def write_report(
     if relations is not None:
         m.update(relation_errors(stamps, est, relations).summary())
         drs = relation_errors(stamps, dr, relations).summary()
-        m["dr_relations_trans_mean_m"] = drs["relations_trans_mean_m"]
-        m["dr_relations_rot_mean_deg"] = drs["relations_rot_mean_deg"]
+        for key in ("trans_mean_m", "trans_std_m", "rot_mean_deg", "rot_std_deg"):
+            m["dr_relations_" + key] = drs["relations_" + key]
 
     write_tum(out / "trajectory.tum", stamps, est)
     write_map_pgm_yaml(out / "map", result.logodds, result.grid)

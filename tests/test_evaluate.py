@@ -67,3 +67,14 @@ def test_json_safe_replaces_non_finite_recursively():
         "b": {"c": None, "d": 1.5},
         "e": 2,
     }
+
+
+@pytest.mark.realdata
+def test_odometry_of_mit_csail_through_a_tum_file_scores_as_published(freiburg_dir, tmp_path):
+    from pfslam.logs.rosbag import read_bag
+
+    log = read_bag(freiburg_dir / "mit-csail.orig.bag")
+    traj = write_tum(tmp_path / "odom.tum", log.stamps_s, log.odom_pose)
+    s = evaluate_files(freiburg_dir / "mit-csail.relations", traj)
+    assert s["relations_used"] == 1172 and s["relations_missing"] == 0
+    assert (round(s["relations_trans_mean_m"], 2), round(s["relations_trans_std_m"], 2)) == (1.68, 5.29)

@@ -91,7 +91,8 @@ def test_run_and_report_writes_every_output_and_scores_against_truth(tiny, tmp_p
     assert on_disk["realtime_factor"] == pytest.approx(log.duration_s / on_disk["wall_s"])
     for key in ("ate_rmse_m", "ate_rmse_aligned_m", "final_pose_error_m", "map_precision", "map_recall", "map_f1",
                 "dr_ate_rmse_m", "relations_trans_mean_m", "relations_trans_std_m", "relations_rot_mean_deg",
-                "relations_rot_std_deg", "relations_used", "relations_trans_sq_mean_m2", "rpe_1m_trans_rmse_m"):
+                "relations_rot_std_deg", "relations_used", "relations_trans_sq_mean_m2", "rpe_1m_trans_rmse_m",
+                "dr_relations_trans_mean_m", "dr_relations_trans_std_m"):
         assert key in on_disk, key
     # perfect odometry in a box: dead reckoning is the truth, and the filter stays close to it
     assert on_disk["dr_ate_rmse_m"] == pytest.approx(0.0, abs=1e-12)
