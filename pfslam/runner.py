@@ -109,6 +109,10 @@ def _plain(value: Any) -> Any:
         return [_plain(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist() if value.size <= 64 else f"array of shape {value.shape}"
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
     return str(value)
@@ -133,7 +137,8 @@ def write_report(
 
     ``metrics.json`` holds ``log``, ``scans``, ``particles``, ``profile``, ``config``, ``wall_s``,
     ``duration_s`` (of the log), ``realtime_factor`` (log duration / wall time), ``scans_per_s``,
-    ``updates``, ``resampled``, ``skipped_updates``, ``timings``; with ground truth ``ate_rmse_m``,
+    ``updates``, ``resampled``, ``skipped_updates``, ``timings``, ``log_info`` (the reader's repairs and
+    skips); with ground truth ``ate_rmse_m``,
     ``ate_rmse_aligned_m``, ``final_pose_error_m``, ``final_yaw_error_deg``, ``map_precision``,
     ``map_recall``, ``map_f1``, ``rpe_<d>m_trans_rmse_m`` / ``rpe_<d>m_rot_rmse_deg`` and the
     dead-reckoning ``dr_ate_rmse_m``, ``dr_ate_rmse_aligned_m``, ``dr_final_pose_error_m``; with
@@ -164,6 +169,7 @@ def write_report(
         "skipped_updates": int(getattr(result, "skipped_updates", 0)),
         "timings": {k: float(v) for k, v in result.timings.items()},
         "config": config_dict(result.config),
+        "log_info": _plain(dict(log.info)),  # what the reader repaired or skipped, with counts
     }
 
     true_pose = None

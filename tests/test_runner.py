@@ -88,6 +88,7 @@ def test_run_and_report_writes_every_output_and_scores_against_truth(tiny, tmp_p
     on_disk = json.loads((tmp_path / "metrics.json").read_text())
     assert on_disk["scans"] == N_SCANS and on_disk["particles"] == 30 and on_disk["profile"] == "test"
     assert on_disk["config"]["particles"] == 30 and on_disk["config"]["noise"] == 1e-3
+    assert on_disk["log_info"] == {}
     assert on_disk["realtime_factor"] == pytest.approx(log.duration_s / on_disk["wall_s"])
     for key in ("ate_rmse_m", "ate_rmse_aligned_m", "final_pose_error_m", "map_precision", "map_recall", "map_f1",
                 "dr_ate_rmse_m", "relations_trans_mean_m", "relations_trans_std_m", "relations_rot_mean_deg",
@@ -174,6 +175,7 @@ def test_command_on_a_simulated_data_set(tmp_path, capsys):
     assert main(_parse(argv)) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["log"] == "data_0" and m["scans"] == 120 and m["profile"] == "study"
+    assert m["log_info"]["joint_repair"]["glitches_dropped"] == 0  # the loader's report, as plain JSON
     for key in ("ate_rmse_m", "ate_rmse_aligned_m", "map_precision", "map_recall", "map_f1", "final_pose_error_m",
                 "dr_ate_rmse_m"):
         assert isinstance(m[key], float), key
