@@ -314,6 +314,8 @@ def _summary(m: dict[str, Any]) -> str:
         v = f(key, fmt)
         if v is not None:
             parts.append(f"  {label}: {v}")
+    if "relations_used" in m:
+        parts.append(f"  relations used: {m['relations_used']} (missing: {m['relations_missing']})")
     return "\n".join(parts)
 
 

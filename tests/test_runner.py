@@ -108,6 +108,16 @@ def test_run_and_report_writes_every_output_and_scores_against_truth(tiny, tmp_p
     assert pixels.shape == grid.shape and (pixels == 0).sum() > 100
 
 
+def test_summary_reports_relation_counts():
+    from pfslam.runner import _summary
+
+    m = {"log": "x", "scans": 3, "particles": 2, "wall_s": 1.0, "realtime_factor": 2.0, "ate_rmse_m": float("nan"),
+         "relations_trans_mean_m": 0.05, "relations_used": 4, "relations_missing": 1}
+    text = _summary(m)
+    assert "relations translational: 0.0500" in text and "relations used: 4 (missing: 1)" in text
+    assert "ATE" not in text  # NaN is not printed
+
+
 def test_truth_for_scans_follows_a_cut_log(tiny):
     log, truth = tiny
     short = log.slice(0, 10)
@@ -158,7 +168,7 @@ def test_command_on_thor_files(tiny, tmp_path, capsys):
     m = json.loads((out / "metrics.json").read_text())
     assert m["scans"] == 40 and m["particles"] == 20 and m["profile"] == "study"
     assert m["config"]["noise"] == 0.001 and "ate_rmse_m" not in m  # no truth for real THOR files
-    assert "40 scans, 20 particles" in capsys.readouterr().out
+    assert "40 scans, 20 particles" in capsys.readouterr().out  # the summary line
     stamps, poses = read_tum(out / "trajectory.tum")
     assert len(stamps) == 40
     assert np.abs(poses[:, :2] - log.odom_pose[:40, :2]).max() < 0.2
