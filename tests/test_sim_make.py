@@ -83,6 +83,10 @@ def test_same_seed_same_bytes_other_seed_other_data(tmp_path: Path) -> None:
     for name in ("train_lidar2.mat", "train_joint2.mat", "truth.npz"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert (a / "train_lidar2.mat").read_bytes() != (c / "train_lidar2.mat").read_bytes()
+    # no creation time in the MAT headers (two runs a second apart would differ otherwise)
+    for name in ("train_lidar2.mat", "train_joint2.mat"):
+        head = (a / name).read_bytes()[:116]
+        assert head.startswith(b"MATLAB 5.0 MAT-file") and b"Created on" not in head
 
 
 def test_cache_hit_skips_and_force_remakes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

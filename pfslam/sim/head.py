@@ -56,14 +56,15 @@ class HeadStats:
     start_unix_s: float = 1.4e9
 
 
-#: Per data set, from the real recordings (see ``thor-joint/README.md`` of the shared data).
+#: Per data set, from the real recordings (see ``thor-joint/README.md`` of the shared data); durations are
+#: those of the repaired time lines (a glitch at the end of a raw file hides up to 10 s).
 HEAD_STATS: dict[str, HeadStats] = {
     "data_0": HeadStats(322.17, (0.013, 0.19, 0.10), 70.0, 0.71, 1, 0.0, 0, 3e-5, start_unix_s=1230769061.9),
     "data_1": HeadStats(854.52, (0.0, 0.015, 0.03), 120.0, 0.0, 0, 0.022, 6, 1e-4, start_unix_s=1425762818.4),
-    "data_2": HeadStats(310.37, (0.0,), 1e9, 0.0, 0, 0.0, 0, 6e-5, start_unix_s=1426613272.3),
-    "data_3": HeadStats(295.21, (0.28, 0.37, 0.19, 0.54, 0.63), 25.0, 0.63, 2, 0.436, 3, 2e-4,
+    "data_2": HeadStats(319.76, (0.0,), 1e9, 0.0, 0, 0.0, 0, 6e-5, start_unix_s=1426613272.3),
+    "data_3": HeadStats(296.97, (0.28, 0.37, 0.19, 0.54, 0.63), 25.0, 0.63, 2, 0.436, 3, 2e-4,
                         start_unix_s=1426800945.1),
-    "data_4": HeadStats(700.73, (0.19, 0.11, 0.28, 0.45, 0.63), 60.0, 0.63, 2, 1.3, 4, 2e-4,
+    "data_4": HeadStats(702.14, (0.19, 0.11, 0.28, 0.45, 0.63), 60.0, 0.63, 2, 1.3, 4, 2e-4,
                         start_unix_s=1427147846.6),
 }
 

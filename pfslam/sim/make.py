@@ -17,8 +17,8 @@ The pipeline: head motion → lidar stamps (40 Hz inside the joint recording) �
 → walk (:mod:`~pfslam.sim.walk`) → map frame → 3-D ray casting (:mod:`~pfslam.sim.lidar`) → readings
 → odometry (:mod:`~pfslam.sim.odometry`) → files. Every random stage has its own generator derived from
 ``(seed, data set, stage)``, so the same seed gives byte-identical files. A data set whose manifest
-holds the same cache key (world file, seed, joint file, simulator version, length options) is not made
-again unless ``force``.
+holds the same cache key (world file, seed, joint file, simulator version and code, length options) is
+not made again unless ``force``.
 """
 
 from __future__ import annotations
@@ -50,11 +50,10 @@ from .world import WORLD_NAMES, World, load_world, rasterise, world_file_bytes
 F64 = NDArray[np.float64]
 
 #: Bump when the simulator's output changes for the same inputs (part of the cache key).
-SIM_VERSION = "1"
+SIM_VERSION = "2"
 SCAN_RATE_HZ = 40.0
 GRID_RESOLUTION_M = 0.05
 _STAGES = {"head": 1, "stamps": 2, "walk": 3, "lidar": 4, "odometry": 5}
-_MAT_HEADER_TEXT = b"MATLAB 5.0 MAT-file, Platform: pfslam, Created by: pfslam simulate"
 
 
 def _rng(seed: int | None, dataset: str, stage: str) -> np.random.Generator:
@@ -75,24 +74,34 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _fix_mat_header(path: Path) -> None:
-    """Replace the creation time in a MAT v5 header by a fixed text, so equal data give equal bytes."""
-    with open(path, "r+b") as f:
-        head = f.read(116)
-        if not head.startswith(b"MATLAB 5.0 MAT-file"):
-            raise ValueError(f"{path}: not a MAT v5 file")
-        f.seek(0)
-        f.write(_MAT_HEADER_TEXT.ljust(116, b" "))
+#: Modules whose code decides the simulator's output (their source is part of the cache key, so an
+#: edited simulator never serves a stale data set).
+_CODE_MODULES = ("world", "walk", "lidar", "odometry", "head", "make", "truth")
+
+
+def simulator_code_sha256() -> str:
+    """Hex sha256 of the simulator's source files and the THOR file writer."""
+    h = hashlib.sha256()
+    here = Path(__file__).parent
+    for name in _CODE_MODULES:
+        h.update((here / f"{name}.py").read_bytes())
+    h.update((here.parent / "logs" / "thor.py").read_bytes())
+    return h.hexdigest()
 
 
 def cache_key(dataset: str, seed: int | None, joint_sha256: str | None, duration_s: float | None = None,
               max_scans: int | None = None) -> str:
-    """Hex sha256 of everything the output depends on (``joint_sha256=None``: synthetic head motion)."""
+    """Hex sha256 of everything the output depends on (``joint_sha256=None``: synthetic head motion).
+
+    That is: the world file's bytes, the seed, the joint file's sha256, the simulator version and the
+    sha256 of its code, and the length options.
+    """
     doc = {
         "world_sha256": hashlib.sha256(world_file_bytes(dataset)).hexdigest(),
         "seed": seed,
         "joint_sha256": joint_sha256 if joint_sha256 is not None else "synthetic",
         "sim_version": SIM_VERSION,
+        "sim_code_sha256": simulator_code_sha256(),
         "duration_s": duration_s,
         "max_scans": max_scans,
     }
@@ -258,9 +267,7 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
     lidar_path = out / names["lidar"]
     joint_path = out / names["joint"]
     write_lidar_mat(lidar_path, stamps, readings, delta)
-    _fix_mat_header(lidar_path)
     write_joint_mat(joint_path, ts, ang)
-    _fix_mat_header(joint_path)
     truth = Truth(stamps_s=stamps, pose=pose_m, grid=spec, occupied=occupied, observed=observed)
     truth.save(out / names["truth"])
     doc = dict(world.source)
@@ -282,6 +289,7 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
         "seed": seed,
         "cache_key": key,
         "sim_version": SIM_VERSION,
+        "sim_code_sha256": simulator_code_sha256(),
         "pfslam_version": _pfslam_version(),
         "head_motion": {**head_source, "written_sha256": _sha256(joint_path)},
         "world_sha256": hashlib.sha256(world_file_bytes(dataset)).hexdigest(),
