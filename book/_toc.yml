@@ -7,7 +7,9 @@ parts:
   - caption: Chapters
     numbered: true
     chapters:
+      - file: _generated/04_update
       - file: _generated/05_resampling
+      - file: _generated/06_mapping
   - caption: Report
     chapters:
       - file: _generated/report/index
