@@ -11,6 +11,7 @@ import pytest
 import scipy.io
 
 from pfslam.cli import main as cli_main
+from pfslam.data import DATA_ENV
 from pfslam.logs.thor import load_thor, read_joint_mat
 from pfslam.metrics import ate_rmse, dead_reckoning
 from pfslam.sim.make import load_dataset, simulate
@@ -22,7 +23,9 @@ SHORT = 120  # scans (3 s)
 @pytest.fixture(scope="module")
 def short_set(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("sim")
-    simulate("data_3", root, seed=7, max_scans=SHORT, overview=True)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv(DATA_ENV, raising=False)  # the synthetic head motion of a fresh machine
+        simulate("data_3", root, seed=7, max_scans=SHORT, overview=True)
     return root
 
 
