@@ -674,3 +674,33 @@ def plot_map_vs_truth(
             label=f"missed true cells ({int((~found).sum())} of {len(xy)})")
     ax.legend(loc="upper right", fontsize="small")
     return fig
+
+
+def html_table(header: Any, rows: Any) -> str:
+    """A small HTML table for a notebook output (``IPython.display.HTML``), cells escaped.
+
+    The book renders notebook outputs as HTML, so a table of numbers shows the same in Jupyter and
+    in the built pages (a Markdown output would need the MyST renderer for tables).
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column titles.
+    rows : sequence of sequences
+        One sequence per row, as many cells as ``header``; each cell is shown with ``str``.
+
+    Examples
+    --------
+    >>> html_table(["a", "b"], [[1, "<x>"]])
+    '<table><thead><tr><th>a</th><th>b</th></tr></thead><tbody><tr><td>1</td><td>&lt;x&gt;</td></tr></tbody></table>'
+    """
+    from html import escape
+
+    head = list(header)
+    body = [list(r) for r in rows]
+    for i, r in enumerate(body):
+        if len(r) != len(head):
+            raise ValueError(f"row {i} has {len(r)} cells, the header has {len(head)}")
+    th = "".join(f"<th>{escape(str(h))}</th>" for h in head)
+    tr = "".join("<tr>" + "".join(f"<td>{escape(str(c))}</td>" for c in r) + "</tr>" for r in body)
+    return f"<table><thead><tr>{th}</tr></thead><tbody>{tr}</tbody></table>"

@@ -56,3 +56,12 @@ def test_pose_errors_position_and_wrapped_heading():
     assert np.allclose(heading.get_ydata(), np.degrees([0.0, 0.1, -0.1]))
     with pytest.raises(ValueError, match="must agree"):
         plot_pose_errors([0.0, 1.0], est, true)
+
+
+def test_html_table_escapes_and_checks_row_lengths():
+    from pfslam.plotting import html_table
+
+    out = html_table(["file", "kept"], [["a&b", 3], ["c", 4]])
+    assert out.count("<tr>") == 3 and "<td>a&amp;b</td><td>3</td>" in out
+    with pytest.raises(ValueError, match="row 1 has 1 cells"):
+        html_table(["a", "b"], [[1, 2], [3]])
