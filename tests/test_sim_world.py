@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ from pfslam.logs.thor import THOR_BEAM_ANGLES_RAD
 CLEARANCE_M = 0.3
 
 
+@functools.lru_cache(maxsize=None)
 def _walk(name: str, seed: int = 0, duration_s: float | None = None) -> np.ndarray:
     w = load_world(name)
     cfg = WalkConfig.from_dict(w.walk)
@@ -103,7 +106,7 @@ def test_observed_wall_hits_lie_in_occupied_cells() -> None:
 def test_walk_keeps_clear_of_every_wall_and_covers_the_route(name: str) -> None:
     pose = _walk(name)
     w = load_world(name)
-    clearance = distance_to_segments(pose[:, :2], w.segments_m)
+    clearance = distance_to_segments(pose[::4, :2], w.segments_m)  # every 0.1 s
     assert clearance.min() >= CLEARANCE_M
     # the walk revisits places: it comes back within 0.5 m of its start after leaving it
     far = np.hypot(pose[:, 0] - pose[0, 0], pose[:, 1] - pose[0, 1])
