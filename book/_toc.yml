@@ -7,9 +7,13 @@ parts:
   - caption: Chapters
     numbered: true
     chapters:
+      - file: _generated/01_problem
+      - file: _generated/02_kinematics
+      - file: _generated/03_prediction
       - file: _generated/04_update
       - file: _generated/05_resampling
       - file: _generated/06_mapping
+      - file: _generated/07_full_filter
   - caption: Report
     chapters:
       - file: _generated/report/index

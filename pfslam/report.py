@@ -115,9 +115,11 @@ def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = No
     return path
 
 
-def record_metric(name: str, value: float, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
+def record_metric(name: str, value: float, out_dir: str | os.PathLike[str] | None = None, reproducible: bool = True) -> Path | None:
     """Record one finite number as ``metrics.json[name]`` in ``<out>`` (default ``$PFSLAM_REPORT_DIR``).
 
+    ``reproducible=False`` (wall time, real-time factor) records into ``measurements.json`` instead:
+    shown in the report's tables, never compared with references.
     Returns the JSON file written, or ``None`` when there is no output folder.
 
     >>> import tempfile
@@ -134,16 +136,20 @@ def record_metric(name: str, value: float, out_dir: str | os.PathLike[str] | Non
     if root is None:
         return None
     root.mkdir(parents=True, exist_ok=True)
-    metrics = load_metrics(root)
+    file_name = "metrics.json" if reproducible else "measurements.json"
+    metrics = load_metrics(root, file_name)
     metrics[name] = v
-    path = root / "metrics.json"
+    path = root / file_name
     path.write_text(json.dumps(dict(sorted(metrics.items())), indent=2) + "\n")
     return path
 
 
-def load_metrics(out_dir: str | os.PathLike[str]) -> dict[str, float]:
-    """The metrics recorded in ``<out_dir>/metrics.json`` (empty when there is none)."""
-    path = Path(out_dir) / "metrics.json"
+def load_metrics(out_dir: str | os.PathLike[str], file_name: str = "metrics.json") -> dict[str, float]:
+    """The metrics recorded in ``<out_dir>/metrics.json`` (empty when there is none).
+
+    ``file_name="measurements.json"`` gives the ones recorded with ``reproducible=False``.
+    """
+    path = Path(out_dir) / file_name
     if not path.exists():
         return {}
     doc = json.loads(path.read_text())
@@ -555,7 +561,7 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
               "data set. The tables gather the metrics that the chapters recorded.", ""]
     # summary: one table per chapter, a row per data set
     for name, chapter in chapters.items():
-        rows = [(ds, run_name, load_metrics(d)) for ds, by_run in runs.items() for run_name, d in by_run.items()
+        rows = [(ds, run_name, {**load_metrics(d), **load_metrics(d, "measurements.json")}) for ds, by_run in runs.items() for run_name, d in by_run.items()
                 if _chapter_of(run_name) == name]
         if not rows:
             continue
@@ -585,7 +591,7 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
                 target = report / "data" / ds / f"{name}--{png.name}"
                 shutil.copy2(png, target)
                 page += [f"```{{figure}} {ds}/{target.name}", f":alt: {png.stem}", "", f"{png.stem} ({name})", "```", ""]
-            metrics = load_metrics(run_dir)
+            metrics = {**load_metrics(run_dir), **load_metrics(run_dir, "measurements.json")}
             if metrics:
                 page += ["| metric | value |", "|---|---|"] + [f"| {k} | {_fmt(v)} |" for k, v in metrics.items()] + [""]
         (report / "data" / f"{ds}.md").write_text("\n".join(page))

@@ -194,3 +194,11 @@ def test_execute_injects_parameters_and_keeps_widget_state(tmp_path: Path) -> No
     assert (tmp_path / "rep" / "figures" / "line.png").exists()
     kinds = [o.get("data", {}).keys() for c in executed.cells if c.cell_type == "code" for o in c.outputs]
     assert any("image/png" in k for k in kinds), "the inline backend shows the figure in the notebook"
+
+
+def test_measurements_are_recorded_but_never_compared(reference_and_run: tuple[Path, Path]) -> None:
+    ref, run = reference_and_run
+    report.record_metric("wall_s", 12.3, run, reproducible=False)
+    assert report.load_metrics(run, "measurements.json") == {"wall_s": 12.3}
+    assert "wall_s" not in report.load_metrics(run)
+    assert report.compare_run(run, ref) == []
