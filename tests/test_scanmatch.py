@@ -12,6 +12,7 @@ from pfslam.scanmatch import (
     field_floor,
     hit_points_body,
     likelihood_field,
+    local_field,
     match_scan,
     refine_poses,
     refine_poses_reference,
@@ -61,7 +62,8 @@ def test_likelihood_field_exact_small_case() -> None:
     d_cells = np.hypot(*np.meshgrid(np.arange(3), np.arange(4), indexing="ij"))
     expected = -0.5 * (np.minimum(d_cells * 0.5, 1.0) / 0.5) ** 2
     assert f.dtype == np.float32
-    assert np.allclose(f, expected, atol=1e-5)
+    assert np.allclose(f, expected, rtol=0.04, atol=1e-6)  # the 5 x 5 mask: distances within 2 %
+    assert f[0, 0] == 0.0 and f[0, 1] == pytest.approx(-0.5) and f[0, 2] == pytest.approx(-2.0)  # exact along rows
     assert np.all(likelihood_field(np.zeros((2, 2), bool), 0.5, 0.5, 1.0) == -2.0)
     with pytest.raises(ValueError, match="positive"):
         likelihood_field(occ, 0.5, 0.0, 1.0)
@@ -122,3 +124,34 @@ def test_match_scan_with_a_search_window(room: tuple[GridSpec, np.ndarray, np.nd
     found, ll = match_scan(guess, pts, field, grid, FLOOR, search_xy_m=0.5, search_yaw_rad=np.radians(12), search_yaw_step_rad=0.02)
     assert np.hypot(*(found[:2] - TRUE_POSE[:2])) < RES and abs(found[2] - TRUE_POSE[2]) < np.radians(0.5)
     assert ll >= scan_log_likelihood(climbed[None], pts, field, grid, FLOOR)[0]
+
+
+def test_local_field_is_a_window_of_the_full_field(room: tuple[GridSpec, np.ndarray, np.ndarray]) -> None:
+    grid, field, pts = room
+    occ = field == 0.0
+    local, win = local_field(occ, grid, TRUE_POSE[:2], 2.0, SIGMA, DMAX)
+    r0 = int(round((win.y_min_m - grid.y_min_m) / RES))
+    c0 = int(round((win.x_min_m - grid.x_min_m) / RES))
+    assert win.rows == win.cols == 81 and win.resolution_m == RES
+    m = int(np.ceil(DMAX / RES)) + 1  # cells nearer the window edge may miss obstacles outside it
+    assert np.array_equal(local[m:-m, m:-m], field[r0 + m : r0 + win.rows - m, c0 + m : c0 + win.cols - m])
+    # the same scan scores the same on the window as on the whole map, near the pose
+    near = TRUE_POSE + [[0.0, 0.0, 0.0], [0.05, -0.03, 0.01]]
+    short = pts[np.hypot(pts[:, 0], pts[:, 1]) < 1.5]
+    assert np.allclose(scan_log_likelihood(near, short, local, win, FLOOR), scan_log_likelihood(near, short, field, grid, FLOOR))
+    clipped, w2 = local_field(occ, grid, [-0.9, -0.9], 1.0, SIGMA, DMAX)
+    assert (w2.x_min_m, w2.y_min_m) == (grid.x_min_m, grid.y_min_m) and clipped.shape == (w2.rows, w2.cols)
+    with pytest.raises(ValueError, match="outside the map"):
+        local_field(occ, grid, [50.0, 50.0], 1.0)
+
+
+def test_serial_and_parallel_kernels_agree(room: tuple[GridSpec, np.ndarray, np.ndarray]) -> None:
+    from pfslam import scanmatch
+
+    grid, field, pts = room
+    rng = np.random.default_rng(1)
+    start = TRUE_POSE + rng.normal(0.0, [0.1, 0.1, 0.03], size=(scanmatch.PARALLEL_MIN_POSES + 1, 3))
+    many, ll_many = refine_poses(start, pts, field, grid, FLOOR)  # parallel
+    few = np.array([refine_poses(p[None], pts, field, grid, FLOOR)[0][0] for p in start[:3]])  # serial
+    assert np.array_equal(many[:3], few)
+    assert np.array_equal(scan_log_likelihood(start, pts, field, grid, FLOOR)[:3], scan_log_likelihood(start[:3], pts, field, grid, FLOOR))
