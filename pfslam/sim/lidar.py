@@ -24,6 +24,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..grid import GridSpec
+
 F64 = NDArray[np.float64]
 
 HIT_NONE, HIT_FLOOR = -2, -1  # hit codes besides a segment index
@@ -307,7 +309,7 @@ def _mark_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, 
 
 
 def mark_wall_hits(T_world_lidar: ArrayLike, angles_rad: ArrayLike, ranges_m: ArrayLike, wall: ArrayLike,
-                   spec: object, out: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+                   spec: GridSpec, out: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
     """Grid cells holding the wall hits of noise-free scans (``Truth.observed`` before masking).
 
     Parameters
@@ -323,9 +325,6 @@ def mark_wall_hits(T_world_lidar: ArrayLike, angles_rad: ArrayLike, ranges_m: Ar
     out : (rows, cols) ndarray of bool, optional
         Accumulate into this grid.
     """
-    from ..grid import GridSpec
-
-    assert isinstance(spec, GridSpec)
     T = np.ascontiguousarray(T_world_lidar, dtype=np.float64).reshape(-1, 4, 4)
     a = np.asarray(angles_rad, dtype=np.float64)
     grid = np.zeros(spec.shape, dtype=np.bool_) if out is None else out
