@@ -148,3 +148,8 @@ def test_trapezoid_ends_at_rest_at_the_distance() -> None:
     s, v = trapezoid_progress(np.linspace(0, 30, 3001), 3.0, 0.4, 0.25)
     assert s[-1] == pytest.approx(3.0) and v[-1] == pytest.approx(0.0, abs=1e-12)
     assert np.all(np.diff(s) >= -1e-12) and v.max() == pytest.approx(0.4)
+
+
+def test_a_route_without_length_is_an_error() -> None:
+    with pytest.raises(ValueError, match="no length"):
+        plan_walk(np.array([[1.0, 1.0], [1.0, 1.0]]), "loop", 10.0, WalkConfig(), np.random.default_rng(0))

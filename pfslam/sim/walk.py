@@ -141,6 +141,8 @@ def plan_walk(route_m: ArrayLike, mode: str, duration_s: float, config: WalkConf
         cycle = np.concatenate([wp[1:], wp[-2::-1]])
     else:
         raise ValueError(f"route mode must be 'loop' or 'back_and_forth', got {mode!r}")
+    if not np.any(np.hypot(*np.diff(np.concatenate([wp[:1], cycle]), axis=0).T) > 1e-6):
+        raise ValueError("the route has no length: all its waypoints coincide")
     c = config
     pos = wp[0].copy()
     d0 = wp[1] - wp[0]
