@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -100,32 +101,67 @@ def update_logodds(
            [ 0,  0,  0,  0, -1]])
     """
     cells = polygon_cells(spec, origin_xy_m, vertices_xy_m)
+    box = _box(spec, cells)
+    if box is None:
+        return None
+    (r0, r1), (c0, c1) = box
+    sub = logodds[r0:r1, c0:c1]
+    free = fill_polygon((r1 - r0, c1 - c0), cells - np.array([r0, c0]))
+    hr, hc = _hit_cells(spec, hits_xy_m)
+    inside = (hr >= r0) & (hr < r1) & (hc >= c0) & (hc < c1)
+    free[hr[inside] - r0, hc[inside] - c0] = False  # hit cells get +step net, not -step
+    np.subtract(sub, np.float32(step), out=sub, where=free)
+    np.maximum(sub, np.float32(logodds_min), out=sub, where=free)
+    v = logodds[hr, hc] + np.float32(step)
+    logodds[hr, hc] = np.minimum(v, np.float32(logodds_max))
+    if len(hr):
+        r0, r1 = min(r0, int(hr.min())), max(r1, int(hr.max()) + 1)
+        c0, c1 = min(c0, int(hc.min())), max(c1, int(hc.max()) + 1)
+    return (slice(r0, r1), slice(c0, c1))
+
+
+def _box(spec: GridSpec, cells: NDArray[np.int64]) -> tuple[tuple[int, int], tuple[int, int]] | None:
     r0 = max(int(cells[:, 0].min()), 0)
     r1 = min(int(cells[:, 0].max()) + 1, spec.rows)
     c0 = max(int(cells[:, 1].min()), 0)
     c1 = min(int(cells[:, 1].max()) + 1, spec.cols)
     if r0 >= r1 or c0 >= c1:
         return None
-    box = (slice(r0, r1), slice(c0, c1))
-    sub = logodds[box]
-    free = fill_polygon((r1 - r0, c1 - c0), cells - np.array([r0, c0]))
-    np.subtract(sub, np.float32(step), out=sub, where=free)
+    return (r0, r1), (c0, c1)
+
+
+def _hit_cells(spec: GridSpec, hits_xy_m: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Distinct hit cells on the grid, as ``(rows, cols)``."""
     hits = spec.world_to_cell(np.asarray(hits_xy_m, dtype=np.float64).reshape(-1, 2))
     hits = hits[spec.contains(hits)]
-    if len(hits):
-        flat = np.unique(hits[:, 0] * spec.cols + hits[:, 1])
-        hr, hc = np.divmod(flat, spec.cols)
-        # net +step in this scan, whether or not the polygon covered the cell
-        inside = (hr >= r0) & (hr < r1) & (hc >= c0) & (hc < c1)
-        was_freed = np.zeros(len(flat), dtype=bool)
-        was_freed[inside] = free[hr[inside] - r0, hc[inside] - c0]
-        logodds[hr, hc] += np.float32(step) * (1.0 + was_freed).astype(np.float32)
-        r0, r1 = min(r0, int(hr.min())), max(r1, int(hr.max()) + 1)
-        c0, c1 = min(c0, int(hc.min())), max(c1, int(hc.max()) + 1)
-        box = (slice(r0, r1), slice(c0, c1))
-        sub = logodds[box]
-    np.clip(sub, np.float32(logodds_min), np.float32(logodds_max), out=sub)
-    return box
+    flat = np.unique(hits[:, 0] * spec.cols + hits[:, 1])
+    hr, hc = np.divmod(flat, spec.cols)
+    return hr, hc
+
+
+@numba.njit(cache=True)
+def _apply_scan_kernel(lo, occ, free, hr, hc, step, lo_min, lo_max, thr):  # pragma: no cover - compiled
+    # hits first (net +step each, once), marking them in `free` so the free pass skips them
+    h, w = free.shape
+    for k in range(hr.shape[0]):
+        i = hr[k]
+        j = hc[k]
+        if not (0 <= i < h and 0 <= j < w) or free[i, j] == 2:
+            continue  # off the box (never, for hits among the vertices) or already counted
+        free[i, j] = 2
+        v = lo[i, j] + step
+        if v > lo_max:
+            v = lo_max
+        lo[i, j] = v
+        occ[i, j] = v > thr
+    # branch-free (vectorises): cells not free this scan lose 0 and are already >= lo_min
+    zero = np.float32(0.0)
+    for i in range(h):
+        for j in range(w):
+            v = lo[i, j] - (step if free[i, j] == 1 else zero)
+            v = max(v, lo_min)
+            lo[i, j] = v
+            occ[i, j] = v > thr
 
 
 def chunks_needed(spec: GridSpec, xy_min_m: ArrayLike, xy_max_m: ArrayLike, margin_m: float, chunk_cells: int) -> tuple[int, int, int, int]:
@@ -235,12 +271,27 @@ class LogOddsMap:
         return True
 
     def update(self, origin_xy_m: ArrayLike, vertices_xy_m: ArrayLike, hits_xy_m: ArrayLike) -> None:
-        """Apply one scan (world frame), growing first if needed, and refresh the occupied buffer."""
+        """Apply one scan (world frame), growing first if needed, and refresh the occupied buffer.
+
+        Same result as :func:`update_logodds` (bit for bit) when the hits are among the vertices (as
+        the loop passes them), in one compiled pass over the polygon's box that also refreshes the
+        occupied cells.
+        """
         v = np.asarray(vertices_xy_m, dtype=np.float64).reshape(-1, 2)
         o = np.asarray(origin_xy_m, dtype=np.float64).reshape(1, 2)
         self.ensure_contains(np.concatenate([o, v]))
-        box = update_logodds(
-            self.logodds, self.spec, o[0], v, hits_xy_m, self.step, self.logodds_min, self.logodds_max
-        )
-        if box is not None:
-            np.greater(self.logodds[box], self.occupied_threshold, out=self.occupied.view(bool)[box])
+        spec = self.spec
+        cells = polygon_cells(spec, o[0], v)
+        box = _box(spec, cells)
+        if box is None:
+            return
+        (r0, r1), (c0, c1) = box
+        free = fill_polygon((r1 - r0, c1 - c0), cells - np.array([r0, c0])).view(np.uint8)
+        hits = spec.world_to_cell(np.asarray(hits_xy_m, dtype=np.float64).reshape(-1, 2))
+        hr, hc = hits[:, 0], hits[:, 1]  # duplicates and cells off the box are skipped by the kernel
+        # the hits are among the polygon's vertices, so they all fall in its box
+        _apply_scan_kernel(
+            self.logodds[r0:r1, c0:c1], self.occupied[r0:r1, c0:c1], free,
+            hr - r0, hc - c0, np.float32(self.step), np.float32(self.logodds_min),
+            np.float32(self.logodds_max), np.float32(self.occupied_threshold),
+        )  # fmt: skip

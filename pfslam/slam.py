@@ -45,7 +45,7 @@ from .logs.log import ScanLog
 from .mapping import LOG4, LogOddsMap
 from .motion import noise_vector, predict_additive, predict_se2
 from .resample import RESAMPLERS
-from .robot import Robot
+from .robot import Robot, ThorHead
 
 F64 = NDArray[np.float64]
 
@@ -92,6 +92,8 @@ class SlamConfig:
         then moves there (``None``: off, as in the study).
     beam_stride : int
         Use every ``beam_stride``-th end point in the correlation (the map always uses all).
+    estimate : {"heaviest", "mean"}
+        The pose estimate: the study's heaviest particle, or the weighted mean (circular in yaw).
     seed : int or None
         ``None``: nondeterministic; every integer (0 included) is deterministic.
     """
@@ -118,6 +120,7 @@ class SlamConfig:
     temperature: float = 1.0
     search: SearchSpec | None = None
     beam_stride: int = 1
+    estimate: str = "heaviest"
     seed: int | None = 0
 
     def __post_init__(self) -> None:
@@ -141,6 +144,8 @@ class SlamConfig:
             raise ValueError(f"SlamConfig.resolution_m must be positive, got {self.resolution_m}")
         if not (self.temperature > 0) or not math.isfinite(self.temperature):
             raise ValueError(f"SlamConfig.temperature must be positive, got {self.temperature}")
+        if self.estimate not in ("heaviest", "mean"):
+            raise ValueError(f"SlamConfig.estimate must be 'heaviest' or 'mean', got {self.estimate!r}")
         if self.beam_stride < 1:
             raise ValueError(f"SlamConfig.beam_stride must be at least 1, got {self.beam_stride}")
         if not (self.no_return_clear_m >= 0):
@@ -230,6 +235,76 @@ class ScanPoints:
     origin_xy_m: F64  # (2,) lidar position
 
 
+def sensor_frame(robot: Robot, joints_rad: F64 | None) -> tuple[F64, F64]:
+    """``(D, t)``: the sensor plane in the body frame, so that a beam of range ``r`` at angle ``a``
+    ends at ``t + r·(D[:, 0] cos a + D[:, 1] sin a)``.
+
+    Derived from ``robot.scan_to_body`` (any robot whose scan is planar in its sensor frame).
+
+    Returns
+    -------
+    D : (3, 2) ndarray of float64
+        Body-frame images of the sensor's x and y axes.
+    t : (3,) ndarray of float64
+        Sensor origin in the body frame.
+    """
+    p = robot.scan_to_body(np.array([0.0, 1.0, 1.0]), np.array([0.0, 0.0, np.pi / 2]), joints_rad)
+    return np.stack([p[1] - p[0], p[2] - p[0]], axis=-1), p[0]
+
+
+def _sensor_frames(log: ScanLog) -> tuple[F64, F64]:
+    """``(K, 3, 2)`` and ``(K, 3)`` sensor frames of every scan (vectorised for the THOR head)."""
+    k = len(log)
+    if log.joints_rad is not None and isinstance(log.robot, ThorHead):
+        T = log.robot.T_body_lidar(log.joints_rad[:, 0], log.joints_rad[:, 1])
+        return np.ascontiguousarray(T[:, :3, :2]), np.ascontiguousarray(T[:, :3, 3])
+    if log.joints_rad is None:
+        d, t = sensor_frame(log.robot, None)
+        return np.broadcast_to(d, (k, 3, 2)), np.broadcast_to(t, (k, 3))
+    frames = [sensor_frame(log.robot, j) for j in log.joints_rad]
+    return np.stack([f[0] for f in frames]), np.stack([f[1] for f in frames])
+
+
+def _classify(
+    ranges_m: NDArray[np.floating],
+    cos_a: F64,
+    sin_a: F64,
+    frame_d: F64,
+    frame_t: F64,
+    com_height_m: float,
+    range_min_m: float,
+    range_max_m: float,
+    ground_height_m: float,
+    no_return_clear_m: float,
+) -> ScanPoints:
+    r = np.asarray(ranges_m, dtype=np.float64)
+    finite = np.isfinite(r)
+    rr = np.where(finite, r, 0.0)
+    hit = finite & (rr >= range_min_m) & (rr < range_max_m)
+    no_ret = finite & (rr >= range_max_m) & (no_return_clear_m > 0)
+    use = hit | no_ret
+    rr = np.where(no_ret, no_return_clear_m, rr)[use]
+    ca, sa = cos_a[use], sin_a[use]
+    x = frame_t[0] + rr * (frame_d[0, 0] * ca + frame_d[0, 1] * sa)
+    y = frame_t[1] + rr * (frame_d[1, 0] * ca + frame_d[1, 1] * sa)
+    dz = frame_d[2, 0] * ca + frame_d[2, 1] * sa
+    h0 = frame_t[2] + com_height_m
+    height = h0 + rr * dz
+    is_hit = hit[use]
+    low = height < ground_height_m
+    # a no-return beam tilted down clears free space only until it comes down to the ground height
+    clip = low & ~is_hit
+    if clip.any():
+        f = (h0 - ground_height_m) / (h0 - height[clip])
+        x[clip] = frame_t[0] + f * (x[clip] - frame_t[0])
+        y[clip] = frame_t[1] + f * (y[clip] - frame_t[1])
+    keep = ~low | clip
+    good = ~low & is_hit
+    verts = np.stack([x[keep], y[keep]], axis=-1)
+    hits = np.stack([x[good], y[good]], axis=-1)
+    return ScanPoints(hits, verts, np.array(frame_t[:2], dtype=np.float64))
+
+
 def scan_points(
     ranges_m: NDArray[np.floating],
     angles_rad: F64,
@@ -254,29 +329,31 @@ def scan_points(
     Returns
     -------
     ScanPoints
+        End points of hits, polygon vertices (hits and cleared no-return beams, in beam order) and the
+        lidar origin, all ``[x_m, y_m]`` in the body frame.
     """
-    r = np.asarray(ranges_m, dtype=np.float64)
-    finite = np.isfinite(r)
-    rr = np.where(finite, r, 0.0)
-    hit = finite & (rr >= range_min_m) & (rr < range_max_m)
-    no_ret = finite & (rr >= range_max_m) & (no_return_clear_m > 0)
-    use = hit | no_ret
-    rr = np.where(no_ret, no_return_clear_m, rr)
-    pts = robot.scan_to_body(rr[use], angles_rad[use], joints_rad)
-    origin3 = robot.lidar_origin_in_body(joints_rad)
-    height = pts[:, 2] + robot.com_height_m
-    is_hit = hit[use]
-    low = height < ground_height_m
-    # a no-return beam tilted down clears free space only until it reaches the ground height
-    clip = low & ~is_hit
-    if clip.any():
-        h0 = origin3[2] + robot.com_height_m
-        f = (h0 - ground_height_m) / (h0 - height[clip])
-        pts[clip] = origin3 + f[:, None] * (pts[clip] - origin3)
-    keep = ~low | clip
-    verts = pts[keep, :2]
-    hits = pts[~low & is_hit, :2]
-    return ScanPoints(np.ascontiguousarray(hits), np.ascontiguousarray(verts), origin3[:2].copy())
+    a = np.asarray(angles_rad, dtype=np.float64)
+    d, t = sensor_frame(robot, joints_rad)
+    return _classify(
+        ranges_m, np.cos(a), np.sin(a), d, t, robot.com_height_m,
+        range_min_m, range_max_m, ground_height_m, no_return_clear_m,
+    )  # fmt: skip
+
+
+def estimate_heaviest(poses: F64, log_w: F64) -> F64:
+    """The study's estimate: a copy of the particle with the largest weight ``(3,)``."""
+    return poses[int(np.argmax(log_w))].copy()
+
+
+def estimate_mean(poses: F64, log_w: F64) -> F64:
+    """The weighted mean pose ``(3,)``; the heading averaged on the circle."""
+    w = weights_from_log(log_w)
+    x, y = float(w @ poses[:, 0]), float(w @ poses[:, 1])
+    yaw = math.atan2(float(w @ np.sin(poses[:, 2])), float(w @ np.cos(poses[:, 2])))
+    return np.array([x, y, yaw])
+
+
+ESTIMATORS = {"heaviest": estimate_heaviest, "mean": estimate_mean}
 
 
 def _to_world(pose: F64, xy: F64) -> F64:
@@ -325,14 +402,17 @@ def run(
     additive = cfg.motion == "additive"
     increments = log.odom_delta() if additive else log.odom_increment_body()
     resample = RESAMPLERS[cfg.resampler]
+    estimate = ESTIMATORS[cfg.estimate]
     offsets = None if cfg.search is None else offset_grid(*cfg.search)
     snaps_wanted = set() if snapshot_scans is None else {int(s) for s in snapshot_scans}
     angles = np.asarray(log.angles_rad, dtype=np.float64)
-    joints = log.joints_rad
+    cos_a, sin_a = np.cos(angles), np.sin(angles)
+    frame_d, frame_t = _sensor_frames(log)
+    com = log.robot.com_height_m
 
     def points(k: int) -> ScanPoints:
-        return scan_points(
-            log.ranges_m[k], angles, None if joints is None else joints[k], log.robot,
+        return _classify(
+            log.ranges_m[k], cos_a, sin_a, frame_d[k], frame_t[k], com,
             rmin, rmax, cfg.ground_height_m, cfg.no_return_clear_m,
         )  # fmt: skip
 
@@ -374,8 +454,7 @@ def run(
         bar = tqdm(total=k_scans, unit="scan", desc=log.name, initial=1)
     try:
         for k in range(1, k_scans):
-            best = int(np.argmax(log_w))
-            track.append(poses[best].copy())
+            track.append(estimate(poses, log_w))
             t0 = time.perf_counter()
             if additive:
                 poses = predict_additive(poses, increments[k], noise, rng)
@@ -398,7 +477,7 @@ def run(
                         poses = poses + moved
                     log_w = update_log_weights(log_w, corr, cfg.temperature)
                     best = int(np.argmax(log_w))
-                    est = poses[best].copy()
+                    est = estimate(poses, log_w)
                     track.append(est)
                     t3 = time.perf_counter()
                     t["update_s"] += t3 - t2
@@ -421,7 +500,7 @@ def run(
                     u_wmax.append(float(w[best]))
                     u_corr.append(float(np.max(corr)))
                     u_res.append(do_resample)
-            pose_out[k] = poses[int(np.argmax(log_w))]
+            pose_out[k] = estimate(poses, log_w)
             if k in snaps_wanted:
                 snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
             if bar is not None:

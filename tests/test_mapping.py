@@ -97,3 +97,24 @@ def test_bad_map_settings_are_refused():
     with pytest.raises(ValueError):
         LogOddsMap(GridSpec.centred(0.05, 1.0), occupied_threshold=100.0)
     assert math.isclose(LOG4, math.log(4))
+
+
+def test_fast_update_equals_the_reference_bit_for_bit():
+    rng = np.random.default_rng(0)
+    spec = GridSpec(0.05, -6.0, -6.0, 240, 240)
+    m = LogOddsMap(spec, margin_m=0.0, logodds_min=-3 * LOG4, logodds_max=4 * LOG4)
+    ref = np.zeros(spec.shape, np.float32)
+    a = np.linspace(-2.3, 2.3, 300)
+    for k in range(60):
+        if k <= 50:
+            origin = rng.uniform(-1.0, 1.0, 2)  # the last ten scans repeat the 51st: clipping is reached
+            r = rng.uniform(0.5, 4.5, len(a))
+            yaw = rng.uniform(-np.pi, np.pi)
+            verts = origin + np.stack([r * np.cos(a + yaw), r * np.sin(a + yaw)], axis=-1)
+            hits = verts[rng.random(len(a)) < 0.8]
+        m.update(origin, verts, hits)
+        update_logodds(ref, spec, origin, verts, hits, LOG4, -3 * LOG4, 4 * LOG4)
+        assert m.spec == spec  # no growth here
+        assert np.array_equal(m.logodds, ref), k
+    assert np.array_equal(m.occupied.astype(bool), ref > 0)
+    assert ref.max() == np.float32(4 * LOG4) and ref.min() == np.float32(-3 * LOG4)

@@ -117,6 +117,25 @@ def test_scan_points_drop_invalid_beams_and_floor_hits_and_keep_no_returns_as_fr
     assert np.allclose(flat.vertices_xy_m[-1], 4.0 * np.array([np.cos(0.3), np.sin(0.3)]))
 
 
+def test_the_loop_classifies_beams_like_scan_points(room):
+    from pfslam.slam import _classify, _sensor_frames
+
+    log, _ = room
+    rng = np.random.default_rng(0)
+    joints = np.c_[rng.uniform(-0.5, 0.5, len(log)), rng.uniform(0.0, 0.7, len(log))]
+    thor = replace(log, robot=ThorHead(), joints_rad=joints)
+    d, t = _sensor_frames(thor)
+    a = thor.angles_rad
+    for k in (0, 17, 200):
+        ref = scan_points(thor.ranges_m[k], a, joints[k], thor.robot, 0.1, 30.0, 0.1, 4.0)
+        got = _classify(thor.ranges_m[k], np.cos(a), np.sin(a), d[k], t[k], 0.93, 0.1, 30.0, 0.1, 4.0)
+        assert np.allclose(ref.hits_xy_m, got.hits_xy_m) and np.allclose(ref.vertices_xy_m, got.vertices_xy_m)
+        # and both agree with the robot's own chain for the hits
+        body = thor.robot.scan_to_body(thor.ranges_m[k], a, joints[k])
+        keep = body[:, 2] + 0.93 >= 0.1
+        assert np.allclose(got.hits_xy_m, body[keep & (thor.ranges_m[k] < 30.0), :2])
+
+
 def test_scans_without_valid_beams_are_skipped_and_counted(room):
     log, _ = room
     log = log.slice(0, 21)
