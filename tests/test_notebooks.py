@@ -25,6 +25,7 @@ REPO = Path(__file__).resolve().parent.parent
 LAYOUT = report.Layout(REPO)
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 REFERENCES = REPO / "tests" / "references"
+REPRODUCE = REPO / "build" / "reproduce"
 
 
 def _code_cells(nb: nbformat.NotebookNode) -> list[nbformat.NotebookNode]:
@@ -60,7 +61,7 @@ def test_every_notebook_is_a_chapter() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_chapter_reproduces_references(path: Path, tmp_path: Path) -> None:
+def test_chapter_reproduces_references(path: Path) -> None:
     """Executing the chapter regenerates its reference figures and metrics."""
     chapter = report.Chapter.from_notebook(path)
     if chapter.requires_data is not None and report._missing_data(chapter) is not None:
@@ -69,8 +70,9 @@ def test_chapter_reproduces_references(path: Path, tmp_path: Path) -> None:
         need_data(chapter.requires_data)
     run = report.fresh_execution(LAYOUT, chapter)
     if run is None:
-        run = tmp_path / chapter.name
-        report.execute(chapter, tmp_path / f"{chapter.name}.ipynb", run)
+        # under build/ (not a temporary folder), so that the diff images survive for a person or CI to see
+        run = REPRODUCE / chapter.name
+        report.execute(chapter, REPRODUCE / f"{chapter.name}.ipynb", run)
     ref = REFERENCES / chapter.name
     assert ref.exists(), f"no references for {chapter.name} in {ref}: run `make references` and commit them"
     problems = report.compare_run(run, ref)
