@@ -165,6 +165,7 @@ def test_fr079_bag(freiburg_dir: Path) -> None:
 
 
 @pytest.mark.realdata
+@pytest.mark.slow
 def test_intel_bag_loads_fast(freiburg_dir: Path) -> None:
     t = time.perf_counter()
     log = read_bag(freiburg_dir / "intel.orig.bag")
