@@ -32,6 +32,10 @@ Command line (``make book``, ``make report``, ``make references`` call it)::
     python -m pfslam.report book         # execute chapters on their defaults, build the book
     python -m pfslam.report report       # ... and every report data set
     python -m pfslam.report references   # re-execute and overwrite tests/references/ on purpose
+
+An execution is reused when it was made from exactly the current sources (a SHA-256 of the notebook,
+the package, the data folders and the parameters, in ``SOURCE_SHA256`` beside it); ``--force``
+executes everything again.
 """
 
 from __future__ import annotations
@@ -497,10 +501,26 @@ def make_offline(notebook: str | os.PathLike[str]) -> int:
     return removed
 
 
-def execute_book_chapters(layout: Layout, log: Any = print) -> dict[str, float]:
+def _execute_cached(layout: Layout, chapter: Chapter, out: Path, run_dir: Path,
+                    parameters: Mapping[str, Any] | None, force: bool) -> bool:
+    """Execute unless ``run_dir`` was executed from exactly these sources (:func:`source_digest`).
+
+    Returns whether it executed. The digest is written after a successful execution only.
+    """
+    digest = source_digest(layout, chapter, parameters)
+    stamp = run_dir / "SOURCE_SHA256"
+    if not force and out.exists() and stamp.exists() and stamp.read_text().strip() == digest:
+        return False
+    execute(chapter, out, run_dir, parameters=parameters)
+    stamp.write_text(digest + "\n")
+    return True
+
+
+def execute_book_chapters(layout: Layout, log: Any = print, force: bool = False) -> dict[str, float]:
     """Execute every toc chapter on its defaults into ``build/executed`` and copy it to ``_generated``.
 
-    Returns the execution time of each chapter, seconds.
+    A chapter executed earlier from exactly the current sources is reused unless ``force``.
+    Returns the execution time of each chapter executed, seconds.
     """
     layout.generated.mkdir(parents=True, exist_ok=True)
     times = {}
@@ -514,18 +534,22 @@ def execute_book_chapters(layout: Layout, log: Any = print) -> dict[str, float]:
             (layout.generated / f"{name}.md").write_text(_no_data_page(chapter, missing))
             continue
         t0 = time.perf_counter()
-        digest = source_digest(layout, chapter)
-        out = execute(chapter, layout.executed / f"{name}.ipynb", layout.executed / name)
-        (layout.executed / name / "SOURCE_SHA256").write_text(digest + "\n")
-        times[name] = time.perf_counter() - t0
-        log(f"[report] executed {name} in {times[name]:.1f} s")
+        out = layout.executed / f"{name}.ipynb"
+        if _execute_cached(layout, chapter, out, layout.executed / name, None, force):
+            times[name] = time.perf_counter() - t0
+            log(f"[report] executed {name} in {times[name]:.1f} s")
+        else:
+            log(f"[report] {name}: up to date (executed from the same sources)")
         make_offline(out)
         shutil.copy2(out, layout.generated / f"{name}.ipynb")
     return times
 
 
-def execute_report(layout: Layout, log: Any = print) -> dict[str, dict[str, Path]]:
-    """Execute each chapter once per report data set (and variant); ``{dataset: {run name: report dir}}``."""
+def execute_report(layout: Layout, log: Any = print, force: bool = False) -> dict[str, dict[str, Path]]:
+    """Execute each chapter once per report data set (and variant); ``{dataset: {run name: report dir}}``.
+
+    Runs executed earlier from exactly the current sources and parameters are reused unless ``force``.
+    """
     runs: dict[str, dict[str, Path]] = {}
     for name in toc_chapters(layout.book):
         chapter = layout.chapter(name)
@@ -534,8 +558,10 @@ def execute_report(layout: Layout, log: Any = print) -> dict[str, dict[str, Path
         for dataset, run_name, parameters in chapter.report_runs():
             root = layout.executed / "report" / dataset
             t0 = time.perf_counter()
-            execute(chapter, root / f"{run_name}.ipynb", root / run_name, parameters=parameters)
-            log(f"[report] executed {run_name} on {dataset} in {time.perf_counter() - t0:.1f} s")
+            if _execute_cached(layout, chapter, root / f"{run_name}.ipynb", root / run_name, parameters, force):
+                log(f"[report] executed {run_name} on {dataset} in {time.perf_counter() - t0:.1f} s")
+            else:
+                log(f"[report] {run_name} on {dataset}: up to date")
             runs.setdefault(dataset, {})[run_name] = root / run_name
     return runs
 
@@ -626,16 +652,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="book: chapters on defaults + build; report: also every data set; "
                              "references: overwrite tests/references; execute: chapters only, no build")
     parser.add_argument("--repo", type=Path, default=REPO, help="repository root (default: this checkout)")
+    parser.add_argument("--force", action="store_true",
+                        help="execute even what was executed from the same sources before (references always do)")
     args = parser.parse_args(argv)
     layout = Layout(args.repo.resolve())
     t0 = time.perf_counter()
-    times = execute_book_chapters(layout)
+    times = execute_book_chapters(layout, force=args.force or args.what == "references")
     if args.what == "references":
         for name in times:
             write_references(layout.executed / name, layout.repo / "tests" / "references" / name)
             print(f"[report] wrote tests/references/{name}")
         return 0
-    runs = execute_report(layout) if args.what == "report" else None
+    runs = execute_report(layout, force=args.force) if args.what == "report" else None
     write_report_pages(layout, runs)
     t1 = time.perf_counter()
     if args.what != "execute":

@@ -204,3 +204,29 @@ def test_measurements_are_recorded_but_never_compared(reference_and_run: tuple[P
     assert report.load_metrics(run, "measurements.json") == {"wall_s": 12.3}
     assert "wall_s" not in report.load_metrics(run)
     assert report.compare_run(run, ref) == []
+
+
+def test_an_execution_is_reused_only_for_the_same_sources(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    calls = []
+
+    def fake_execute(chapter, out, run_dir, parameters=None, timeout_s=0.0):  # type: ignore[no-untyped-def]
+        calls.append(dict(parameters or {}))
+        Path(run_dir).mkdir(parents=True, exist_ok=True)
+        Path(out).write_text("{}")
+        return Path(out)
+
+    monkeypatch.setattr(report, "execute", fake_execute)
+    src = tmp_path / "notebooks" / "x.ipynb"
+    src.parent.mkdir()
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# X")])
+    nbformat.write(nb, src)
+    layout, chapter = report.Layout(REPO), report.Chapter.from_notebook(src)
+    out, run = tmp_path / "x.ipynb", tmp_path / "x"
+    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_0"}, force=False)
+    assert not report._execute_cached(layout, chapter, out, run, {"dataset": "data_0"}, force=False)
+    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_1"}, force=False)  # other parameters
+    nb.cells.append(nbformat.v4.new_markdown_cell("changed"))
+    nbformat.write(nb, src)
+    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_1"}, force=False)  # other source
+    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_1"}, force=True)
+    assert len(calls) == 4
