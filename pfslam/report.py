@@ -636,6 +636,8 @@ def build_html(layout: Layout) -> None:
     vendor = layout.book / "_vendor"
     if not (vendor / "html-manager" / "embed.js").exists() or not (vendor / "mathjax" / "tex-mml-chtml.js").exists():
         raise FileNotFoundError(f"{vendor} is not filled: run `make vendor` (npm ci + scripts/vendor_book.py)")
+    if layout.html.exists():
+        shutil.rmtree(layout.html)  # Sphinx never deletes pages that left the toc: no stale page survives
     jb = Path(sys.executable).parent / "jupyter-book"
     cmd = [str(jb), "build", str(layout.book), "--builder", "html", "-W", "-n", "--keep-going", "--all"]
     subprocess.run(cmd, check=True)
