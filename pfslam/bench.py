@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
+import resource
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -154,12 +156,12 @@ def synthetic_log(
     return log, true_pose
 
 
-def _median_time(fn: Callable[[], object], repeats: int) -> float:
+def _median_time(fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter) -> float:
     ts = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(clock() - t0)
     return float(np.median(ts))
 
 
@@ -195,8 +197,16 @@ def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict
     evals = len(pts) * len(poses)
     fast = map_correlation(pts, poses, flat, spec)  # warm-up (and JIT / cache load)
     ref = map_correlation_reference(pts, poses, flat, spec)
+    load_before = os.getloadavg()[0]
     t_fast = _median_time(lambda: map_correlation(pts, poses, flat, spec), max(repeats, 3) * 3)
     t_ref = _median_time(lambda: map_correlation_reference(pts, poses, flat, spec), repeats)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        t_one = _median_time(lambda: map_correlation(pts, poses, flat, spec), max(repeats, 3) * 3)
+        c_one = _median_time(lambda: map_correlation(pts, poses, flat, spec), max(repeats, 3) * 3, time.process_time)
+    finally:
+        numba.set_num_threads(threads)
 
     log, _ = synthetic_log(scans=e2e_scans, seed=0)
     cfg = SlamConfig(particles=particles)
@@ -219,6 +229,11 @@ def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict
             "reference_evals_per_s": evals / t_ref,
             "speedup": t_ref / t_fast,
             "identical": bool(np.array_equal(fast, ref)),
+            "threads": threads,
+            "one_thread_s": t_one,
+            "one_thread_evals_per_s": evals / t_one,
+            "one_thread_cpu_s": c_one,
+            "one_thread_evals_per_cpu_s": evals / max(c_one, 1e-12),
         },
         "end_to_end": {
             "log": log.name,
@@ -229,8 +244,13 @@ def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict
             "realtime_factor": log.duration_s / wall,
             "timings_s": {k: float(v) for k, v in res.timings.items()},
         },
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "machine": {
-            "numba_threads": numba.get_num_threads(),
+            "cpus": os.cpu_count(),
+            "numba_threads": threads,
+            "threading_layer": numba.threading_layer(),
+            "load_average_1min_before": load_before,
+            "load_average_1min_after": os.getloadavg()[0],
             "python": platform.python_version(),
             "numba": numba.__version__,
             "numpy": np.__version__,
@@ -247,9 +267,13 @@ def format_table(r: dict) -> str:
         f"  {'path':<12}{'median ms':>12}{'M evals/s':>14}",
         f"  {'numba':<12}{k['fast_s'] * 1e3:>12.3f}{k['fast_evals_per_s'] / 1e6:>14.1f}",
         f"  {'numpy ref':<12}{k['reference_s'] * 1e3:>12.3f}{k['reference_evals_per_s'] / 1e6:>14.1f}",
-        f"  speed-up {k['speedup']:.1f}x, identical results: {k['identical']}",
+        f"  {'numba 1 thr':<12}{k['one_thread_s'] * 1e3:>12.3f}{k['one_thread_evals_per_s'] / 1e6:>14.1f}"
+        f"   ({k['one_thread_evals_per_cpu_s'] / 1e6:.1f} M evals per CPU second)",
+        f"  speed-up {k['speedup']:.1f}x ({k['threads']} threads), identical results: {k['identical']}",
         f"end to end: {e['log']}, {e['scans']} scans, {e['particles']} particles",
         f"  wall {e['wall_s']:.2f} s, {e['scans_per_s']:.0f} scans/s, {e['realtime_factor']:.1f}x real time",
+        f"peak memory {r['peak_rss_mb']:.0f} MB; load average {r['machine']['load_average_1min_before']:.1f} "
+        f"-> {r['machine']['load_average_1min_after']:.1f} on {r['machine']['cpus']} CPUs (others' work slows every figure)",
     ]
     return "\n".join(lines)
 

@@ -62,6 +62,8 @@ def update_logodds(
     step: float = LOG4,
     logodds_min: float = -10 * LOG4,
     logodds_max: float = 10 * LOG4,
+    free_step: float | None = None,
+    sticky: float | None = None,
 ) -> tuple[slice, slice] | None:
     """Apply one scan to a log-odds grid, in place (the study's update, see the module docstring).
 
@@ -79,6 +81,10 @@ def update_logodds(
         End points that are occupied (hits only).
     step, logodds_min, logodds_max : float
         Log-odds increment and clipping bounds.
+    free_step : float, optional
+        Decrement of free cells (``None``: ``step``, the study's symmetric update).
+    sticky : float, optional
+        Cells at or above this log-odds are not cleared by free space (``None``: all are, as in the study).
 
     Returns
     -------
@@ -110,7 +116,9 @@ def update_logodds(
     hr, hc = _hit_cells(spec, hits_xy_m)
     inside = (hr >= r0) & (hr < r1) & (hc >= c0) & (hc < c1)
     free[hr[inside] - r0, hc[inside] - c0] = False  # hit cells get +step net, not -step
-    np.subtract(sub, np.float32(step), out=sub, where=free)
+    if sticky is not None:
+        free &= sub < np.float32(sticky)
+    np.subtract(sub, np.float32(step if free_step is None else free_step), out=sub, where=free)
     np.maximum(sub, np.float32(logodds_min), out=sub, where=free)
     v = logodds[hr, hc] + np.float32(step)
     logodds[hr, hc] = np.minimum(v, np.float32(logodds_max))
@@ -140,7 +148,7 @@ def _hit_cells(spec: GridSpec, hits_xy_m: ArrayLike) -> tuple[NDArray[np.int64],
 
 
 @numba.njit(cache=True)
-def _apply_scan_kernel(lo, occ, free, hr, hc, step, lo_min, lo_max, thr):  # pragma: no cover - compiled
+def _apply_scan_kernel(lo, occ, free, hr, hc, step, free_step, sticky, lo_min, lo_max, thr):  # pragma: no cover
     # hits first (net +step each, once), marking them in `free` so the free pass skips them
     h, w = free.shape
     for k in range(hr.shape[0]):
@@ -158,7 +166,8 @@ def _apply_scan_kernel(lo, occ, free, hr, hc, step, lo_min, lo_max, thr):  # pra
     zero = np.float32(0.0)
     for i in range(h):
         for j in range(w):
-            v = lo[i, j] - (step if free[i, j] == 1 else zero)
+            x = lo[i, j]
+            v = x - (free_step if (free[i, j] == 1 and x < sticky) else zero)
             v = max(v, lo_min)
             lo[i, j] = v
             occ[i, j] = v > thr
@@ -205,6 +214,8 @@ class LogOddsMap:
         Growth: whole chunks of ``chunk_m`` when anything comes within ``margin_m`` of an edge.
     max_cells : int
         Refuse to grow past this many cells (a runaway pose would otherwise eat the memory).
+    free_step, sticky : float, optional
+        As in :func:`update_logodds` (``None``: the study's symmetric update).
 
     Attributes
     ----------
@@ -224,6 +235,8 @@ class LogOddsMap:
         chunk_m: float = 10.0,
         margin_m: float = 1.0,
         max_cells: int = 100_000_000,
+        free_step: float | None = None,
+        sticky: float | None = None,
     ) -> None:
         if not (step > 0) or not (logodds_min < 0 < logodds_max):
             raise ValueError(f"need step > 0 and logodds_min < 0 < logodds_max, got {step}, {logodds_min}, {logodds_max}")
@@ -231,6 +244,10 @@ class LogOddsMap:
             raise ValueError(f"occupied_threshold {occupied_threshold} must lie in [{logodds_min}, {logodds_max})")
         self.spec = spec
         self.step = float(step)
+        self.free_step = float(step if free_step is None else free_step)
+        if not (self.free_step >= 0):
+            raise ValueError(f"free_step must be non-negative, got {free_step}")
+        self.sticky = None if sticky is None else float(sticky)
         self.logodds_min = float(logodds_min)
         self.logodds_max = float(logodds_max)
         self.occupied_threshold = float(occupied_threshold)
@@ -292,6 +309,7 @@ class LogOddsMap:
         # the hits are among the polygon's vertices, so they all fall in its box
         _apply_scan_kernel(
             self.logodds[r0:r1, c0:c1], self.occupied[r0:r1, c0:c1], free,
-            hr - r0, hc - c0, np.float32(self.step), np.float32(self.logodds_min),
+            hr - r0, hc - c0, np.float32(self.step), np.float32(self.free_step),
+            np.float32(np.inf if self.sticky is None else self.sticky), np.float32(self.logodds_min),
             np.float32(self.logodds_max), np.float32(self.occupied_threshold),
         )  # fmt: skip

@@ -79,6 +79,10 @@ class SlamConfig:
         Initial map ``GridSpec.centred(resolution_m, map_half_width_m)``; growth by chunks.
     logodds_step, logodds_min, logodds_max, occupied_threshold : float
         Map update (``log 4``), clipping bounds, and the log-odds above which a cell is occupied.
+    logodds_free_step, logodds_sticky : float or None
+        Decrement of free cells (``None``: ``logodds_step``, the study's), and the log-odds at or above
+        which free space no longer clears a cell (``None``: never sticky, the study's). A level beam
+        passes over an obstacle that a pitched beam saw; sticky cells keep such obstacles in the map.
     range_min_m, range_max_m : float or None
         Valid range limits; ``None`` takes the log's.
     no_return_clear_m : float
@@ -113,6 +117,8 @@ class SlamConfig:
     logodds_min: float = -10 * LOG4
     logodds_max: float = 10 * LOG4
     occupied_threshold: float = 0.0
+    logodds_free_step: float | None = None
+    logodds_sticky: float | None = None
     range_min_m: float | None = None
     range_max_m: float | None = None
     no_return_clear_m: float = 4.0
@@ -424,6 +430,8 @@ def run(
         occupied_threshold=cfg.occupied_threshold,
         chunk_m=cfg.map_chunk_m,
         margin_m=cfg.map_margin_m,
+        free_step=cfg.logodds_free_step,
+        sticky=cfg.logodds_sticky,
     )
     t = dict(predict_s=0.0, update_s=0.0, map_s=0.0, resample_s=0.0, scan_s=0.0)
     t_start = time.perf_counter()

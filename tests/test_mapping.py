@@ -103,7 +103,9 @@ def test_fast_update_equals_the_reference_bit_for_bit():
     rng = np.random.default_rng(0)
     spec = GridSpec(0.05, -6.0, -6.0, 240, 240)
     m = LogOddsMap(spec, margin_m=0.0, logodds_min=-3 * LOG4, logodds_max=4 * LOG4)
+    m2 = LogOddsMap(spec, margin_m=0.0, free_step=0.3, sticky=2.0)
     ref = np.zeros(spec.shape, np.float32)
+    ref2 = np.zeros(spec.shape, np.float32)
     a = np.linspace(-2.3, 2.3, 300)
     for k in range(60):
         if k <= 50:
@@ -114,7 +116,20 @@ def test_fast_update_equals_the_reference_bit_for_bit():
             hits = verts[rng.random(len(a)) < 0.8]
         m.update(origin, verts, hits)
         update_logodds(ref, spec, origin, verts, hits, LOG4, -3 * LOG4, 4 * LOG4)
+        m2.update(origin, verts, hits)
+        update_logodds(ref2, spec, origin, verts, hits, free_step=0.3, sticky=2.0)
+        assert np.array_equal(m2.logodds, ref2), k
         assert m.spec == spec  # no growth here
         assert np.array_equal(m.logodds, ref), k
     assert np.array_equal(m.occupied.astype(bool), ref > 0)
     assert ref.max() == np.float32(4 * LOG4) and ref.min() == np.float32(-3 * LOG4)
+
+
+def test_free_step_and_sticky_cells():
+    spec = GridSpec(1.0, 0.0, 0.0, 1, 4)
+    lo = np.zeros((1, 4), np.float32)
+    update_logodds(lo, spec, [0.5, 0.5], [[3.5, 0.5]], [[3.5, 0.5]], step=1.0, free_step=0.25)
+    assert lo.tolist() == [[-0.25, -0.25, -0.25, 1.0]]
+    lo[0, 1] = 2.0
+    update_logodds(lo, spec, [0.5, 0.5], [[2.5, 0.5]], [], step=1.0, sticky=2.0)  # sweeps over 0..2
+    assert lo.tolist() == [[-1.25, 2.0, -1.25, 1.0]]
