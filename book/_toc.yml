@@ -14,6 +14,8 @@ parts:
       - file: _generated/05_resampling
       - file: _generated/06_mapping
       - file: _generated/07_full_filter
+      - file: _generated/08_benchmark
+      - file: _generated/09_ablations
   - caption: Report
     chapters:
       - file: _generated/report/index

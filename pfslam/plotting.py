@@ -704,3 +704,167 @@ def html_table(header: Any, rows: Any) -> str:
     th = "".join(f"<th>{escape(str(h))}</th>" for h in head)
     tr = "".join("<tr>" + "".join(f"<td>{escape(str(c))}</td>" for c in r) + "</tr>" for r in body)
     return f"<table><thead><tr>{th}</tr></thead><tbody>{tr}</tbody></table>"
+
+
+# --- chapters 8 (the real benchmark) and 9 (ablations) ---------------------------------------------
+
+
+def relation_scan_indices(stamps_s: ArrayLike, relations: Any, stamp_tol_s: float = 1e-4) -> np.ndarray:
+    """``(M, 2)`` scan indices of the two stamps of every relation, ``-1`` where a stamp is not a scan.
+
+    Matches stamps as :func:`pfslam.metrics.relation_errors` does (nearest stamp within ``stamp_tol_s``),
+    so that the rows with both indices ``>= 0`` are, in order, the relations it scores.
+
+    >>> from pfslam.metrics import Relations
+    >>> rel = Relations(np.array([0.0, 1.0]), np.array([2.0, 5.0]), np.zeros((2, 3)))
+    >>> relation_scan_indices([0.0, 1.0, 2.0], rel).tolist()
+    [[0, 2], [1, -1]]
+    """
+    from .metrics import _match_stamps
+
+    st = np.asarray(stamps_s, dtype=np.float64)
+    i1, _ = _match_stamps(st, np.asarray(relations.t1_s, dtype=np.float64), stamp_tol_s)
+    i2, _ = _match_stamps(st, np.asarray(relations.t2_s, dtype=np.float64), stamp_tol_s)
+    return np.stack([i1, i2], axis=1)
+
+
+def plot_relation_errors_vs_span(
+    relations: Any,
+    errors_m: dict[str, ArrayLike],
+    used: ArrayLike,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Translational error of each scored relation against its time span ``t2 − t1`` (log-log).
+
+    Parameters
+    ----------
+    relations : pfslam.metrics.Relations
+    errors_m : dict of str to (U,) array_like of float
+        Per-relation translational errors (``RelationErrors.trans_m``) of each method, metres.
+    used : (M,) array_like of bool
+        Which relations were scored (``U`` of them), e.g. ``(relation_scan_indices(...) >= 0).all(1)``.
+    ax : Axes, optional
+    title : str, optional
+    """
+    ok = np.asarray(used, dtype=bool)
+    if ok.shape != (len(relations),):
+        raise ValueError(f"used must have shape ({len(relations)},), got {ok.shape}")
+    span = (np.asarray(relations.t2_s) - np.asarray(relations.t1_s))[ok]
+    fig, ax = _axes(ax, figsize=(7.0, 3.8))
+    for (name, err), marker in zip(errors_m.items(), "o.s^v"):
+        e = np.asarray(err, dtype=np.float64)
+        if e.shape != span.shape:
+            raise ValueError(f"errors_m[{name!r}] has shape {e.shape}, expected {span.shape} (one per used relation)")
+        ax.plot(np.maximum(np.abs(span), 1e-2), np.maximum(e, 1e-4), marker, ms=2.5, alpha=0.6, label=name)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("relation span $t_2 - t_1$ (s)")
+    ax.set_ylabel("translational error (m)")
+    ax.legend(loc="upper left", fontsize="small", markerscale=2)
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_relation(
+    poses: ArrayLike,
+    i1: int,
+    i2: int,
+    delta: ArrayLike,
+    ax: Axes | None = None,
+    title: str | None = None,
+) -> Figure:
+    """One benchmark relation on an estimated trajectory: the two poses, and where the second should be.
+
+    The estimated poses ``p1 = poses[i1]`` and ``p2 = poses[i2]`` are drawn as arrows (green), the
+    relation's true motion as ``p1 ⊕ δ`` (cyan): the distance between the two heads is the relation's
+    translational error, the angle between them its rotational error.
+
+    Parameters
+    ----------
+    poses : (K, 3) array_like of float
+        Estimated trajectory ``[x_m, y_m, yaw_rad]``, drawn in light gray.
+    i1, i2 : int
+        Scan indices of the relation's two stamps.
+    delta : (3,) array_like of float
+        The relation's motion from pose ``t1`` to pose ``t2``, in the frame of pose ``t1``.
+    """
+    from .geometry import se2_compose
+
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"poses must have shape (K, 3), got {p.shape}")
+    if not (0 <= i1 < len(p) and 0 <= i2 < len(p)):
+        raise ValueError(f"scan indices {i1}, {i2} out of range for {len(p)} poses")
+    p1, p2 = p[i1], p[i2]
+    want = se2_compose(p1, np.asarray(delta, dtype=np.float64))
+    fig, ax = _axes(ax, figsize=(5.0, 5.0))
+    ax.plot(p[:, 0], p[:, 1], "-", color="0.8", lw=0.8, label="estimate")
+    lo, hi = min(i1, i2), max(i1, i2)
+    ax.plot(p[lo:hi + 1, 0], p[lo:hi + 1, 1], "-", color=TRACK_COLOUR, lw=1.2, alpha=0.5)
+    span = max(float(np.ptp(p[:, 0])), float(np.ptp(p[:, 1])), 1.0)
+    length = 0.04 * span
+    for q, colour, label in ((p1, TRACK_COLOUR, "pose at $t_1$"), (p2, TRACK_COLOUR, "pose at $t_2$"),
+                             (want, TRUTH_COLOUR, r"$p_1 \oplus \delta$ (relation)")):
+        ax.annotate("", xy=(q[0] + length * np.cos(q[2]), q[1] + length * np.sin(q[2])), xytext=(q[0], q[1]),
+                    arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5})
+        ax.plot([q[0]], [q[1]], "o", color=colour, ms=4, label=label)
+    ax.plot([p2[0], want[0]], [p2[1], want[1]], "-", color="tab:red", lw=1.5, label="error")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper right", fontsize="x-small")
+    if title is not None:
+        ax.set_title(title, fontsize="medium")
+    return fig
+
+
+def plot_ablation_bars(
+    names: Any,
+    switched_on: ArrayLike,
+    switched_off: ArrayLike,
+    base_value: float,
+    target_value: float,
+    metric: str,
+    base_label: str = "study",
+    target_label: str = "best",
+    ax: Axes | None = None,
+) -> Figure:
+    """Change of a metric (lower is better) when each improvement is switched on or off alone.
+
+    Each row is one ablation: the left bar is ``metric(base + improvement) − metric(base)`` (negative:
+    the improvement helps on its own), the right bar ``metric(target − improvement) − metric(target)``
+    (positive: the best configuration needs it).
+
+    Parameters
+    ----------
+    names : sequence of str
+        One per ablation.
+    switched_on, switched_off : (A,) array_like of float
+        The metric of the base with each improvement switched on alone, and of the target with it
+        switched off alone; NaN for a combination that could not be run (drawn as no bar).
+    base_value, target_value : float
+        The metric of the base and the target configuration.
+    metric : str
+        Axis label, e.g. ``"ATE RMSE (m)"``.
+    """
+    labels = list(names)
+    on = np.asarray(switched_on, dtype=np.float64)
+    off = np.asarray(switched_off, dtype=np.float64)
+    if on.shape != (len(labels),) or off.shape != (len(labels),):
+        raise ValueError(f"switched_on and switched_off need one value per name ({len(labels)}), got {on.shape}, {off.shape}")
+    fig, ax = _axes(ax, figsize=(7.0, 0.45 * len(labels) + 1.4))
+    y = np.arange(len(labels))
+    h = 0.38
+    ax.barh(y - h / 2, np.nan_to_num(on - base_value), h, color="tab:blue",
+            label=f"on alone: {base_label} + it − {base_label}")
+    ax.barh(y + h / 2, np.nan_to_num(off - target_value), h, color="tab:orange",
+            label=f"off alone: {target_label} − it − {target_label}")
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    ax.set_yticks(y, labels)
+    ax.invert_yaxis()
+    ax.set_xlabel(f"change of {metric} (lower is better)")
+    ax.set_title(f"{base_label}: {base_value:.3g}, {target_label}: {target_value:.3g}", fontsize="medium")
+    ax.legend(loc="best", fontsize="x-small")
+    return fig

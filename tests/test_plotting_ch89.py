@@ -1,0 +1,106 @@
+"""Chapters 8 (the real benchmark) and 9 (ablations): plot helpers, the ablation list, the published table."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from pfslam.ablation import Ablation, ablations, short, switched_off, switched_on
+from pfslam.benchmark import FREIBURG_LOGS
+from pfslam.metrics import Relations, relation_errors
+from pfslam.plotting import plot_ablation_bars, plot_relation, plot_relation_errors_vs_span, relation_scan_indices
+from pfslam.published import ODOMETRY_CHECK, PUBLISHED, published_rows
+from pfslam.slam import PROFILES, SlamConfig
+
+
+def test_ablations_are_the_differing_fields_grouped_by_first_word():
+    a = SlamConfig()
+    b = a.with_(motion="se2", noise=0.01, noise_per_motion=(0.1, 0.1, 0.1), resampler="systematic",
+                resample_threshold=0.5, seed=7)
+    groups = ablations(a, b)
+    assert [(g.name, g.fields) for g in groups] == [
+        ("motion", ("motion",)), ("noise", ("noise", "noise_per_motion")),
+        ("resample", ("resample_threshold",)), ("resampler", ("resampler",)),
+    ]  # seed is never ablated; resampler and resample_threshold are different words
+    noise = groups[1]
+    assert noise.base == {"noise": 0.03, "noise_per_motion": None}
+    on = switched_on(a, noise)
+    assert (on.noise, on.noise_per_motion, on.motion) == (0.01, (0.1, 0.1, 0.1), "additive")
+    off = switched_off(b, noise)
+    assert (off.noise, off.noise_per_motion, off.motion, off.seed) == (0.03, None, "se2", 7)
+    assert ablations(a, a) == []
+    assert noise.describe() == "noise: 0.03 → 0.01; noise_per_motion: None → (0.1, 0.1, 0.1)"
+
+
+def test_ablations_of_the_profiles_rebuild_best_from_study():
+    study, best = PROFILES["study"], PROFILES["best"]
+    cfg = study
+    for g in ablations(study, best):
+        cfg = switched_on(cfg, g)
+    assert dataclasses.replace(cfg, seed=best.seed) == best
+
+
+def test_ablations_refuse_mixed_types_and_invalid_combinations():
+    with pytest.raises(TypeError):
+        ablations(SlamConfig(), object())
+    bad = Ablation("particles", {"particles": 10}, {"particles": 0})
+    with pytest.raises(ValueError, match="particles"):
+        switched_on(SlamConfig(), bad)
+
+
+def test_short_rounds_floats_only():
+    assert short(1 / 3) == "0.3333"
+    assert short((1, 0.5)) == "(1, 0.5)"
+    assert short(2000) == "2000"
+
+
+def _relations():
+    # three relations: two between scans, one to a stamp that is not a scan
+    return Relations(np.array([0.0, 1.0, 0.0]), np.array([2.0, 2.0, 9.0]),
+                     np.array([[2.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]))
+
+
+def test_relation_scan_indices_match_what_relation_errors_scores():
+    stamps = np.array([0.0, 1.0, 2.0])
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.5, 0.0, 0.0]])
+    rel = _relations()
+    pairs = relation_scan_indices(stamps, rel)
+    assert pairs.tolist() == [[0, 2], [1, 2], [0, -1]]
+    used = (pairs >= 0).all(axis=1)
+    err = relation_errors(stamps, poses, rel)
+    assert err.used == int(used.sum()) == 2
+    assert np.allclose(err.trans_m, [0.5, 0.5])
+    fig = plot_relation_errors_vs_span(rel, {"est": err.trans_m}, used)
+    line = fig.axes[0].get_lines()[0]
+    assert np.allclose(line.get_xdata(), [2.0, 1.0]) and np.allclose(line.get_ydata(), [0.5, 0.5])
+    with pytest.raises(ValueError, match="one per used relation"):
+        plot_relation_errors_vs_span(rel, {"est": [0.1]}, used)
+    with pytest.raises(ValueError, match="used"):
+        plot_relation_errors_vs_span(rel, {"est": err.trans_m}, used[:2])
+
+
+def test_plot_relation_draws_where_the_second_pose_should_be():
+    poses = np.array([[0.0, 0.0, np.pi / 2], [0.0, 1.0, np.pi / 2], [0.1, 2.0, np.pi / 2]])
+    fig = plot_relation(poses, 0, 2, [2.0, 0.0, 0.0], title="r")
+    assert isinstance(fig, Figure)
+    err = fig.axes[0].get_lines()[-1]  # the error segment from p2 to p1 ⊕ δ = (0, 2)
+    assert np.allclose(err.get_xdata(), [0.1, 0.0]) and np.allclose(err.get_ydata(), [2.0, 2.0])
+    with pytest.raises(ValueError, match="out of range"):
+        plot_relation(poses, 0, 3, [1.0, 0.0, 0.0])
+
+
+def test_ablation_bars_show_changes_from_each_base():
+    fig = plot_ablation_bars(["a", "b"], [0.5, np.nan], [1.5, 2.0], base_value=1.0, target_value=1.0, metric="m")
+    bars = fig.axes[0].patches
+    assert [round(b.get_width(), 6) for b in bars] == [-0.5, 0.0, 0.5, 1.0]  # NaN: no bar
+    with pytest.raises(ValueError, match="one value per name"):
+        plot_ablation_bars(["a"], [1.0, 2.0], [1.0], 1.0, 1.0, "m")
+
+
+def test_published_table_covers_every_scored_log():
+    assert set(PUBLISHED) == set(FREIBURG_LOGS) == set(ODOMETRY_CHECK)
+    assert ODOMETRY_CHECK["mit-csail"].trans_mean_m == 1.68
+    assert dict(published_rows("intel"))["Cartographer"].trans_mean_m == 0.0229
+    with pytest.raises(KeyError, match="known"):
+        published_rows("mit-killian")
