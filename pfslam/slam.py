@@ -167,8 +167,16 @@ class SlamConfig:
 PROFILES: dict[str, SlamConfig] = {
     # the study as written: additive motion, noise 3e-2 on every axis, untempered softmax, no search
     "study": SlamConfig(),
-    # provisional until tuned on the simulated data sets (see the report of issue 3)
-    "best": SlamConfig(motion="se2", noise=(0.01, 0.01, 0.005), temperature=10.0, resampler="systematic"),
+    # measured on the simulated data_0 (2000 particles; see docs of each field and the report of issue 3)
+    "best": SlamConfig(
+        motion="se2",  # each particle moves along its own heading
+        noise=(0.001, 0.001, 0.001),  # per scan, body frame: ~3x the simulated odometry's per-scan error...
+        noise_per_motion=(0.05, 0.05, 0.05),  # ...plus 5 % of the motion (scale and turn errors ~2 %)
+        temperature=30.0,  # tempered softmax: N_eff stays ~900 instead of collapsing to 1
+        resampler="systematic",
+        estimate="mean",  # weighted mean: the heaviest particle jumps and smears the map
+        logodds_sticky=2 * LOG4,  # walls seen twice survive level beams passing over low obstacles
+    ),
 }
 """Named configurations: ``"study"`` (faithful) and ``"best"`` (what reaches the accuracy targets)."""
 
