@@ -57,6 +57,14 @@ def test_end_to_end_beats_dead_reckoning_within_an_ate_bound(room, profile):
     assert np.mean(_distance_to_walls(xy_world) < 0.1) > 0.9
 
 
+def test_course_style_search_runs_and_tracks(room):
+    log, true = room
+    log = log.slice(0, 80)
+    res = run(log, SlamConfig(particles=40, noise=0.005, search=(0.05, 1, 0.01, 1)))
+    assert _ate(res.pose, true[:80]) < 0.06
+    assert res.corr_max.max() > 500
+
+
 def test_loop_bookkeeping(room):
     log, _ = room
     log = log.slice(0, 41)
@@ -169,3 +177,10 @@ def test_clear_errors():
         run(replace(log, ranges_m=np.full_like(log.ranges_m, np.nan)), SlamConfig(particles=5))
     with pytest.raises(ValueError, match="range limits"):
         run(log, SlamConfig(particles=5, range_min_m=5.0, range_max_m=1.0))
+
+
+def test_progress_bar_counts_scans(room, capsys):
+    log, _ = room
+    run(log.slice(0, 12), SlamConfig(particles=8), progress=True)
+    err = capsys.readouterr().err
+    assert "12/12" in err and "scan/s" in err
