@@ -9,7 +9,9 @@ Read with the pure-Python ``rosbags`` package (no ROS install). Topics:
   interpolated at each scan stamp with the yaw unwrapped first
   (:func:`pfslam.logs.carmen.interpolate_odometry`). Scans outside the odometry span get the first / last
   odometry pose (clamped, counted in ``info["odom_clamped_scans"]``; in the Freiburg bags one scan of
-  Intel and one of FR079, each within 10 ms of the span).
+  Intel and one of FR079, each within 10 ms of the span). Odometry messages out of stamp order are sorted
+  (counted in ``info["odom_reordered"]``; none in the Freiburg bags); a repeated odometry stamp is an error.
+  Scan stamps that do not increase strictly are an error naming the message.
 * ``/tf_static`` (then ``/tf`` if needed) — ``tf2_msgs/TFMessage``: the transform from the odometry's
   child frame (``base_link``) to the scan's frame (``laser``) gives the mount of the
   :class:`~pfslam.robot.PlanarLaser` (FR079: x = 0.04 m); absent, the mount is 0 and
