@@ -5,7 +5,8 @@ In one run:
 * **kernel** — map correlation of 2000 particles × 1081 beams on an 801 × 801 map (0.05 m), with the
   numba kernel and with the pure-NumPy reference on the same inputs: particle·beam evaluations per
   second (median of ``--repeats`` runs after a warm-up that also compiles the kernel), and their ratio;
-  the two results must be identical;
+  the two results must be identical. Also with one thread, in wall and CPU time: on a shared machine
+  the CPU-time figures are the ones that others' work does not distort;
 * **end to end** — :func:`pfslam.run` with the study's configuration on a short synthetic log (a room
   with pillars, a planar laser at 40 Hz, drifting odometry): scans per second and the real-time factor.
 
@@ -200,6 +201,7 @@ def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict
     load_before = os.getloadavg()[0]
     t_fast = _median_time(lambda: map_correlation(pts, poses, flat, spec), max(repeats, 3) * 3)
     t_ref = _median_time(lambda: map_correlation_reference(pts, poses, flat, spec), repeats)
+    c_ref = _median_time(lambda: map_correlation_reference(pts, poses, flat, spec), repeats, time.process_time)
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
@@ -234,6 +236,8 @@ def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict
             "one_thread_evals_per_s": evals / t_one,
             "one_thread_cpu_s": c_one,
             "one_thread_evals_per_cpu_s": evals / max(c_one, 1e-12),
+            "reference_cpu_s": c_ref,
+            "cpu_speedup": c_ref / max(c_one, 1e-12),
         },
         "end_to_end": {
             "log": log.name,
@@ -269,7 +273,8 @@ def format_table(r: dict) -> str:
         f"  {'numpy ref':<12}{k['reference_s'] * 1e3:>12.3f}{k['reference_evals_per_s'] / 1e6:>14.1f}",
         f"  {'numba 1 thr':<12}{k['one_thread_s'] * 1e3:>12.3f}{k['one_thread_evals_per_s'] / 1e6:>14.1f}"
         f"   ({k['one_thread_evals_per_cpu_s'] / 1e6:.1f} M evals per CPU second)",
-        f"  speed-up {k['speedup']:.1f}x ({k['threads']} threads), identical results: {k['identical']}",
+        f"  speed-up {k['speedup']:.1f}x wall ({k['threads']} threads), {k['cpu_speedup']:.1f}x in CPU time "
+        f"(1 thread vs the reference), identical results: {k['identical']}",
         f"end to end: {e['log']}, {e['scans']} scans, {e['particles']} particles",
         f"  wall {e['wall_s']:.2f} s, {e['scans_per_s']:.0f} scans/s, {e['realtime_factor']:.1f}x real time",
         f"peak memory {r['peak_rss_mb']:.0f} MB; load average {r['machine']['load_average_1min_before']:.1f} "
