@@ -470,7 +470,7 @@ def run(
         bar = tqdm(total=k_scans, unit="scan", desc=log.name, initial=1)
     try:
         for k in range(1, k_scans):
-            track.append(estimate(poses, log_w))
+            track.append(pose_out[k - 1].copy())  # nothing changed since the end of the last iteration
             t0 = time.perf_counter()
             if additive:
                 poses = predict_additive(poses, increments[k], noise, rng)
