@@ -339,6 +339,9 @@ def toc_chapters(book_dir: str | os.PathLike[str]) -> list[str]:
                 walk(v)
 
     walk(toc)
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"{toc_path} lists {', '.join('_generated/' + n for n in dup)} more than once")
     return names
 
 

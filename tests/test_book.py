@@ -189,3 +189,9 @@ def test_report_runs_cover_every_data_set_and_variant(tmp_path: Path) -> None:
     nb.metadata["pfslam"] = {"report_datasets": ["data_0"]}
     nbformat.write(nb, tmp_path / "07_filter.ipynb")
     assert report.Chapter.from_notebook(tmp_path / "07_filter.ipynb").report_runs() == [("data_0", "07_filter", {"dataset": "data_0"})]
+
+
+def test_a_chapter_listed_twice_is_an_error_before_anything_executes(tmp_path: Path) -> None:
+    (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: _generated/a\n  - file: _generated/a\n")
+    with pytest.raises(ValueError, match="_generated/a more than once"):
+        report.toc_chapters(tmp_path)
