@@ -112,10 +112,12 @@ def test_page_renders_offline(browser: Any, page_path: Path) -> None:
             assert page.locator("mjx-container").count() > 0, "MathJax rendered no math"
             assert page.locator("mjx-merror").count() == 0, "MathJax reports a TeX error"
         if "application/vnd.jupyter.widget-view+json" in source:
-            page.wait_for_selector(".jupyter-widgets.widget-slider, .jupyter-widgets .widget-slider", timeout=20_000)
+            # a rendered control (slider, dropdown, toggle...) or container, drawn from the saved state
+            page.wait_for_selector(".jupyter-widgets.widget-inline-hbox, .jupyter-widgets.widget-box", timeout=20_000)
             page.wait_for_function("() => !document.body.innerText.includes('Loading widget')")
+            assert "Error displaying widget" not in page.inner_text("body")
             n_views = source.count('type="application/vnd.jupyter.widget-view+json"')
-            assert page.locator(".jupyter-widgets.widget-vbox, .widget-vbox").count() >= n_views
+            assert page.locator(".jupyter-widgets").count() >= n_views, "fewer rendered widgets than saved views"
             # the explorer's saved output (its figure) is shown
             assert page.locator(".jupyter-widgets-output-area img, .widget-output img").count() >= 1
         if 'class="animation"' in source:
