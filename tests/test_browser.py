@@ -156,3 +156,16 @@ def test_every_chapter_has_a_page() -> None:
     _need(HTML.exists(), "the book is not built (run `make book`)")
     built = {p.stem for p in _pages()}
     assert set(toc_chapters(REPO / "book")) <= built
+
+
+def test_a_remote_load_is_caught(browser: Any, tmp_path: Path) -> None:
+    """The checks above can fail: a page that asks the network is seen, and its request fails."""
+    page_path = tmp_path / "remote.html"
+    page_path.write_text('<html><body><img src="https://example.invalid/x.png"><img src="missing.png"></body></html>')
+    context, page, log = _open(browser, page_path.as_uri())
+    try:
+        broken = page.evaluate("() => [...document.images].filter(i => !(i.naturalWidth > 0)).length")
+    finally:
+        context.close()
+    assert log.remote == ["https://example.invalid/x.png"]
+    assert broken == 2 and any("missing.png" in f for f in log.failed)
