@@ -60,15 +60,15 @@ vendor: $(BOOK_VENDOR)
 
 # execute every chapter on its defaults (papermill), then build the HTML with execution off, -W
 book: venv vendor
-	$(PY) -m pfslam.report book
+	$(PY) -m pfslam.report book --repo $(CURDIR)
 
 # ... and every chapter once per report data set, one report page per data set
 report: venv vendor
-	$(PY) -m pfslam.report report
+	$(PY) -m pfslam.report report --repo $(CURDIR)
 
 # overwrite tests/references/ with fresh executions: only on purpose, then review and commit them
 references: venv
-	$(PY) -m pfslam.report references
+	$(PY) -m pfslam.report references --repo $(CURDIR)
 
 # the browser test and the reproduction test use the freshly built book
 test: book
