@@ -6,7 +6,8 @@ In one run:
   numba kernel and with the pure-NumPy reference on the same inputs: particle·beam evaluations per
   second (median of ``--repeats`` runs after a warm-up that also compiles the kernel), and their ratio;
   the two results must be identical. Also with one thread, in wall and CPU time: on a shared machine
-  the CPU-time figures are the ones that others' work does not distort;
+  the CPU-time figures are the ones that others' work does not distort, and when another process holds
+  a core, one thread beats two (OpenMP waits for the preempted thread), so ``best_*`` reports the faster;
 * **end to end** — :func:`pfslam.run` with the study's configuration on a short synthetic log (a room
   with pillars, a planar laser at 40 Hz, drifting odometry): scans per second and the real-time factor.
 
@@ -230,6 +231,9 @@ def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict
             "fast_evals_per_s": evals / t_fast,
             "reference_evals_per_s": evals / t_ref,
             "speedup": t_ref / t_fast,
+            "best_s": min(t_fast, t_one),
+            "best_evals_per_s": evals / min(t_fast, t_one),
+            "best_speedup": t_ref / min(t_fast, t_one),
             "identical": bool(np.array_equal(fast, ref)),
             "threads": threads,
             "one_thread_s": t_one,
@@ -273,8 +277,9 @@ def format_table(r: dict) -> str:
         f"  {'numpy ref':<12}{k['reference_s'] * 1e3:>12.3f}{k['reference_evals_per_s'] / 1e6:>14.1f}",
         f"  {'numba 1 thr':<12}{k['one_thread_s'] * 1e3:>12.3f}{k['one_thread_evals_per_s'] / 1e6:>14.1f}"
         f"   ({k['one_thread_evals_per_cpu_s'] / 1e6:.1f} M evals per CPU second)",
-        f"  speed-up {k['speedup']:.1f}x wall ({k['threads']} threads), {k['cpu_speedup']:.1f}x in CPU time "
-        f"(1 thread vs the reference), identical results: {k['identical']}",
+        f"  speed-up over the reference: {k['speedup']:.1f}x ({k['threads']} threads), "
+        f"{k['best_speedup']:.1f}x (faster thread count), {k['cpu_speedup']:.1f}x in CPU time (1 thread)",
+        f"  identical results: {k['identical']}",
         f"end to end: {e['log']}, {e['scans']} scans, {e['particles']} particles",
         f"  wall {e['wall_s']:.2f} s, {e['scans_per_s']:.0f} scans/s, {e['realtime_factor']:.1f}x real time",
         f"peak memory {r['peak_rss_mb']:.0f} MB; load average {r['machine']['load_average_1min_before']:.1f} "
