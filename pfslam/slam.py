@@ -39,13 +39,22 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from .geometry import se2_compose
 from .grid import GridSpec
-from .likelihood import map_correlation, offset_grid, search_correlation, update_log_weights, weights_from_log
+from .likelihood import (
+    map_correlation,
+    normalise_log_weights,
+    offset_grid,
+    search_correlation,
+    update_log_weights,
+    weights_from_log,
+)
 from .logs.log import ScanLog
 from .mapping import LOG4, LogOddsMap
 from .motion import noise_vector, predict_additive, predict_se2
 from .resample import RESAMPLERS
 from .robot import Robot, ThorHead
+from .scanmatch import field_floor, local_field, match_scan, refine_poses
 
 F64 = NDArray[np.float64]
 
@@ -100,6 +109,32 @@ class SlamConfig:
         The pose estimate: the study's heaviest particle, or the weighted mean (circular in yaw).
     seed : int or None
         ``None``: nondeterministic; every integer (0 included) is deterministic.
+    update_travel_m, update_turn_rad : float or None
+        Motion gating (GMapping's ``linearUpdate`` / ``angularUpdate``): when either is set, it replaces
+        ``downsample``. Every scan moves the particles by the odometry increment without noise; an update
+        happens once the motion since the last update reaches ``update_travel_m`` metres or
+        ``update_turn_rad`` radians, and then (``N > 1``) adds the noise ``noise + noise_per_motion ·
+        [d, d, |dyaw|]`` of the accumulated motion, in the body frame. ``None``: off (the study's).
+    proposal : {"none", "scanmatch"}
+        ``"scanmatch"``: GMapping's improved proposal. At each update the scan (hits below
+        ``match_max_range_m``; farther beams count as no return, for the map too) is matched against the
+        likelihood field (:mod:`pfslam.scanmatch`) of a window of the map around the heaviest particle:
+        one particle is moved by :func:`~pfslam.scanmatch.match_scan`; several are all shifted by the
+        correction that ``match_scan`` finds for the heaviest, then each climbs with
+        :func:`~pfslam.scanmatch.refine_poses`; the weights take ``log_w + ll / temperature`` (``ll``:
+        the scan log-likelihood) instead of the map correlation. ``"none"``: the study's correlation.
+    match_map : {"logodds", "hits"}
+        What the field is built from: the occupied cells of the log-odds map, or every cell with at least
+        one end point so far (a hit-count grid kept beside the map; the study's polygon carving erodes
+        walls one cell thick, which the hit count keeps).
+    match_sigma_m, match_max_dist_m : float
+        Likelihood field: end-point standard deviation, and the distance where it floors.
+    match_max_range_m : float
+        Hits at or beyond this range are no returns when ``proposal="scanmatch"``.
+    match_search_xy_m, match_search_yaw_rad, match_search_xy_step_m, match_search_yaw_step_rad : float
+        The exhaustive window of :func:`~pfslam.scanmatch.match_scan` (half-widths and steps; 0: none).
+    match_xy_step_m, match_yaw_step_rad, match_halvings, match_max_iters
+        The hill climb (:func:`~pfslam.scanmatch.refine_poses`).
     """
 
     particles: int = 2000
@@ -128,6 +163,26 @@ class SlamConfig:
     beam_stride: int = 1
     estimate: str = "heaviest"
     seed: int | None = 0
+    update_travel_m: float | None = None
+    update_turn_rad: float | None = None
+    proposal: str = "none"
+    match_map: str = "logodds"
+    match_sigma_m: float = 0.05
+    match_max_dist_m: float = 0.3
+    match_max_range_m: float = 15.0
+    match_search_xy_m: float = 0.6
+    match_search_yaw_rad: float = 0.2
+    match_search_xy_step_m: float = 0.1
+    match_search_yaw_step_rad: float = 0.02
+    match_xy_step_m: float = 0.05
+    match_yaw_step_rad: float = 0.02
+    match_halvings: int = 4
+    match_max_iters: int = 40
+
+    @property
+    def gated(self) -> bool:
+        """Whether motion gating replaces ``downsample``."""
+        return self.update_travel_m is not None or self.update_turn_rad is not None
 
     def __post_init__(self) -> None:
         if self.particles < 1:
@@ -158,6 +213,21 @@ class SlamConfig:
             raise ValueError(f"SlamConfig.no_return_clear_m must be non-negative, got {self.no_return_clear_m}")
         if self.search is not None and len(self.search) != 4:
             raise ValueError("SlamConfig.search must be (xy_step_m, xy_half, yaw_step_rad, yaw_half) or None")
+        for name in ("update_travel_m", "update_turn_rad"):
+            v = getattr(self, name)
+            if v is not None and not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"SlamConfig.{name} must be non-negative and finite or None, got {v}")
+        if self.proposal not in ("none", "scanmatch"):
+            raise ValueError(f"SlamConfig.proposal must be 'none' or 'scanmatch', got {self.proposal!r}")
+        if self.match_map not in ("logodds", "hits"):
+            raise ValueError(f"SlamConfig.match_map must be 'logodds' or 'hits', got {self.match_map!r}")
+        for name in ("match_sigma_m", "match_max_dist_m", "match_max_range_m", "match_search_xy_step_m",
+                     "match_search_yaw_step_rad", "match_xy_step_m", "match_yaw_step_rad"):
+            if not (getattr(self, name) > 0):
+                raise ValueError(f"SlamConfig.{name} must be positive, got {getattr(self, name)}")
+        for name in ("match_search_xy_m", "match_search_yaw_rad", "match_halvings", "match_max_iters"):
+            if not (getattr(self, name) >= 0):
+                raise ValueError(f"SlamConfig.{name} must be non-negative, got {getattr(self, name)}")
 
     def with_(self, **changes: object) -> SlamConfig:
         """A copy with some fields changed (``dataclasses.replace``)."""
@@ -172,13 +242,28 @@ PROFILES: dict[str, SlamConfig] = {
         motion="se2",  # each particle moves along its own heading
         noise=(0.001, 0.001, 0.001),  # per scan, body frame: ~3x the simulated odometry's per-scan error...
         noise_per_motion=(0.05, 0.05, 0.05),  # ...plus 5 % of the motion (scale and turn errors ~2 %)
-        temperature=30.0,  # tempered softmax: N_eff stays ~900 instead of collapsing to 1
+        temperature=15.0,  # tempered softmax: N_eff stays ~800 instead of collapsing to 1 (data_1: T=20/30/60 worse)
         resampler="systematic",
         estimate="mean",  # weighted mean: the heaviest particle jumps and smears the map
         logodds_sticky=2 * LOG4,  # walls seen twice survive level beams passing over low obstacles
     ),
+    # the Freiburg benchmark (issue 4): GMapping's improved proposal, one configuration for all three logs
+    "benchmark": SlamConfig(
+        particles=1,  # the scan matcher does the work; more particles measured no better (report of issue 4)
+        motion="se2",
+        noise=(0.02, 0.02, 0.01),  # at each update (N > 1 only): body frame...
+        noise_per_motion=(0.1, 0.1, 0.1),  # ...plus 10 % of the motion since the last update
+        temperature=20.0,  # scan log-likelihoods are in the hundreds: tempered, N_eff does not collapse
+        resampler="systematic",
+        resample_threshold=0.5,
+        update_travel_m=0.2,  # GMapping's linearUpdate / angularUpdate
+        update_turn_rad=0.1,
+        proposal="scanmatch",
+        match_map="hits",
+    ),
 }
-"""Named configurations: ``"study"`` (faithful) and ``"best"`` (what reaches the accuracy targets)."""
+"""Named configurations: ``"study"`` (faithful), ``"best"`` (what reaches the accuracy targets on the
+simulated THOR data) and ``"benchmark"`` (the real Freiburg logs: motion-gated scan matching)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -378,6 +463,50 @@ def _to_world(pose: F64, xy: F64) -> F64:
     return out
 
 
+class HitCounts:
+    """End points seen per cell (uint16, saturating), on the same (growing) grid as a :class:`LogOddsMap`."""
+
+    def __init__(self, spec: GridSpec) -> None:
+        self.spec = spec
+        self.counts = np.zeros(spec.shape, dtype=np.uint16)
+
+    def follow(self, spec: GridSpec) -> None:
+        """Re-embed the counts in ``spec``, a grown copy of the current grid (whole cells)."""
+        if spec == self.spec:
+            return
+        r0 = int(round((self.spec.y_min_m - spec.y_min_m) / spec.resolution_m))
+        c0 = int(round((self.spec.x_min_m - spec.x_min_m) / spec.resolution_m))
+        new = np.zeros(spec.shape, dtype=np.uint16)
+        new[r0 : r0 + self.spec.rows, c0 : c0 + self.spec.cols] = self.counts
+        self.spec, self.counts = spec, new
+
+    def add(self, hits_xy_m: F64) -> None:
+        """Count the end points ``(H, 2)`` (world frame); points off the grid are ignored."""
+        cells = self.spec.world_to_cell(np.asarray(hits_xy_m, dtype=np.float64).reshape(-1, 2))
+        cells = cells[self.spec.contains(cells)]
+        flat = cells[:, 0] * self.spec.cols + cells[:, 1]
+        u, n = np.unique(flat, return_counts=True)
+        view = self.counts.reshape(-1)
+        view[u] = np.minimum(view[u].astype(np.int64) + n, np.iinfo(np.uint16).max).astype(np.uint16)
+
+
+def _match(
+    poses: F64, log_w: F64, pts: F64, grid_map: LogOddsMap, hit_counts: HitCounts | None, cfg: SlamConfig, floor: float
+) -> tuple[F64, F64]:
+    """The improved proposal: ``(moved poses (N, 3), scan log-likelihood (N,))`` (see ``SlamConfig.proposal``)."""
+    occ = grid_map.occupied.view(bool) if hit_counts is None else hit_counts.counts >= 1
+    best = int(np.argmax(log_w))
+    field_, win = local_field(occ, grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0,
+                              cfg.match_sigma_m, cfg.match_max_dist_m)
+    climb = (cfg.match_xy_step_m, cfg.match_yaw_step_rad, cfg.match_halvings, cfg.match_max_iters)
+    p, ll = match_scan(poses[best], pts, field_, win, floor, cfg.match_search_xy_m, cfg.match_search_yaw_rad,
+                       cfg.match_search_xy_step_m, cfg.match_search_yaw_step_rad, *climb)
+    if len(poses) == 1:
+        return p[None], np.array([ll])
+    out, lls = refine_poses(poses + (p - poses[best]), pts, field_, win, floor, *climb)
+    return out, lls
+
+
 def run(
     log: ScanLog,
     config: SlamConfig | None = None,
@@ -423,11 +552,19 @@ def run(
     cos_a, sin_a = np.cos(angles), np.sin(angles)
     frame_d, frame_t = _sensor_frames(log)
     com = log.robot.com_height_m
+    scanmatch = cfg.proposal == "scanmatch"
+    rmax_used = min(rmax, cfg.match_max_range_m) if scanmatch else rmax
+    gated = cfg.gated
+    travel = math.inf if cfg.update_travel_m is None else cfg.update_travel_m
+    turn = math.inf if cfg.update_turn_rad is None else cfg.update_turn_rad
+    if gated:
+        increments = log.odom_increment_body()
+    floor = field_floor(cfg.match_sigma_m, cfg.match_max_dist_m)
 
     def points(k: int) -> ScanPoints:
         return _classify(
             log.ranges_m[k], cos_a, sin_a, frame_d[k], frame_t[k], com,
-            rmin, rmax, cfg.ground_height_m, cfg.no_return_clear_m,
+            rmin, rmax_used, cfg.ground_height_m, cfg.no_return_clear_m,
         )  # fmt: skip
 
     grid_map = LogOddsMap(
@@ -460,6 +597,10 @@ def run(
     sp = points(0)
     if len(sp.vertices_xy_m):
         grid_map.update(sp.origin_xy_m, sp.vertices_xy_m, sp.hits_xy_m)
+    hit_counts = HitCounts(grid_map.spec) if scanmatch and cfg.match_map == "hits" else None
+    if hit_counts is not None:
+        hit_counts.add(sp.hits_xy_m)
+    moved = np.zeros(3)  # gated: body-frame motion since the last update
     if 0 in snaps_wanted:
         snapshots.append((0, grid_map.logodds.copy(), grid_map.spec))
 
@@ -472,13 +613,25 @@ def run(
         for k in range(1, k_scans):
             track.append(pose_out[k - 1].copy())  # nothing changed since the end of the last iteration
             t0 = time.perf_counter()
-            if additive:
-                poses = predict_additive(poses, increments[k], noise, rng)
+            if gated:
+                poses = se2_compose(poses, increments[k])
+                moved = se2_compose(moved, increments[k])
+                dist = math.hypot(moved[0], moved[1])
+                due = dist >= travel or abs(moved[2]) >= turn
+                if due:
+                    if n > 1:
+                        sig = noise if per_motion is None else noise + per_motion * np.array([dist, dist, abs(moved[2])])
+                        poses = predict_se2(poses, np.zeros(3), sig, rng)
+                    moved = np.zeros(3)
             else:
-                poses = predict_se2(poses, increments[k], noise, rng, per_motion)
+                if additive:
+                    poses = predict_additive(poses, increments[k], noise, rng)
+                else:
+                    poses = predict_se2(poses, increments[k], noise, rng, per_motion)
+                due = (k + 1) % cfg.downsample == 0
             t1 = time.perf_counter()
             t["predict_s"] += t1 - t0
-            if (k + 1) % cfg.downsample == 0:
+            if due:
                 sp = points(k)
                 t2 = time.perf_counter()
                 t["scan_s"] += t2 - t1
@@ -486,18 +639,26 @@ def run(
                     skipped += 1
                 else:
                     pts = sp.hits_xy_m[:: cfg.beam_stride]
-                    if offsets is None:
+                    if scanmatch:
+                        poses, ll = _match(poses, log_w, pts, grid_map, hit_counts, cfg, floor)
+                        log_w = normalise_log_weights(log_w + ll / cfg.temperature)
+                        corr: NDArray[np.floating] | NDArray[np.integer] = ll
+                    elif offsets is None:
                         corr = map_correlation(pts, poses, grid_map.occupied_flat, grid_map.spec)
+                        log_w = update_log_weights(log_w, corr, cfg.temperature)
                     else:
-                        corr, moved = search_correlation(pts, poses, grid_map.occupied_flat, grid_map.spec, offsets)
-                        poses = poses + moved
-                    log_w = update_log_weights(log_w, corr, cfg.temperature)
+                        corr, shift = search_correlation(pts, poses, grid_map.occupied_flat, grid_map.spec, offsets)
+                        poses = poses + shift
+                        log_w = update_log_weights(log_w, corr, cfg.temperature)
                     best = int(np.argmax(log_w))
                     est = estimate(poses, log_w)
                     track.append(est)
                     t3 = time.perf_counter()
                     t["update_s"] += t3 - t2
                     grid_map.update(_to_world(est, sp.origin_xy_m), _to_world(est, sp.vertices_xy_m), _to_world(est, sp.hits_xy_m))
+                    if hit_counts is not None:
+                        hit_counts.follow(grid_map.spec)
+                        hit_counts.add(_to_world(est, sp.hits_xy_m))
                     t4 = time.perf_counter()
                     t["map_s"] += t4 - t3
                     w = weights_from_log(log_w)
