@@ -7,7 +7,8 @@ PY := $(VENV)/bin/python
 # The real data (THOR joint recordings, Freiburg logs). Absent data is fine outside CI.
 DATA_DIR ?= ../shared/data
 export PFSLAM_DATA_DIR := $(if $(wildcard $(DATA_DIR)),$(abspath $(DATA_DIR)),)
-# Generated (simulated) data sets: git-ignored, cached by content.
+# Generated (simulated) data sets: git-ignored, cached by content; chapters find them through
+# PFSLAM_SIM_DIR (papermill kernels inherit the environment).
 SIM_DIR ?= build/sim
 export PFSLAM_SIM_DIR := $(abspath $(SIM_DIR))
 DATASETS := data_0 data_1 data_2 data_3 data_4
@@ -44,8 +45,6 @@ clean:
 NPM ?= npm
 BOOK_NODE := book/node_modules/.package-lock.json
 BOOK_VENDOR := book/_vendor/VERSIONS.json
-# chapters find the generated data sets here (papermill kernels inherit the environment)
-export PFSLAM_SIM_DIR := $(abspath $(SIM_DIR))
 
 .PHONY: vendor book references clean-book
 
