@@ -40,6 +40,15 @@ def test_the_proposal_beats_the_study_on_a_drifting_log(room, particles):
     assert ours.pose.shape == (len(log), 3) and np.array_equal(ours.pose[0], [0.0, 0.0, 0.0])
 
 
+def test_several_noise_free_particles_track_exactly_like_one(room):
+    log, _ = room
+    log = log.slice(0, 120)
+    one = run(log, PROFILES["benchmark"])
+    five = run(log, PROFILES["benchmark"].with_(particles=5, noise=0.0, noise_per_motion=None))
+    assert np.array_equal(one.pose, five.pose) and np.array_equal(one.logodds, five.logodds)
+    assert np.allclose(five.neff, 5.0)
+
+
 def test_gating_updates_exactly_when_the_odometry_has_moved_enough(room):
     log, _ = room
     cfg = PROFILES["benchmark"].with_(update_travel_m=0.3, update_turn_rad=0.15)
