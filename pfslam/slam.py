@@ -249,7 +249,8 @@ PROFILES: dict[str, SlamConfig] = {
     ),
     # the Freiburg benchmark (issue 4): GMapping's improved proposal, one configuration for all three logs
     "benchmark": SlamConfig(
-        particles=1,  # the scan matcher does the work; more particles measured no better (report of issue 4)
+        particles=1,  # the scan matcher does the work: 5 or 20 (one shared map) measured no better on MIT
+        # CSAIL and FR079, and 5 broke Intel (0.7-0.8 m, two seeds) — the report of issue 4
         motion="se2",
         noise=(0.02, 0.02, 0.01),  # at each update (N > 1 only): body frame...
         noise_per_motion=(0.1, 0.1, 0.1),  # ...plus 10 % of the motion since the last update
