@@ -242,7 +242,7 @@ PROFILES: dict[str, SlamConfig] = {
         motion="se2",  # each particle moves along its own heading
         noise=(0.001, 0.001, 0.001),  # per scan, body frame: ~3x the simulated odometry's per-scan error...
         noise_per_motion=(0.05, 0.05, 0.05),  # ...plus 5 % of the motion (scale and turn errors ~2 %)
-        temperature=20.0,  # tempered softmax: N_eff stays ~850 instead of collapsing to 1 (T=15 breaks data_0, T=25-60 data_1)
+        temperature=17.0,  # tempered softmax: N_eff stays ~830 instead of collapsing to 1 (T=15 breaks data_0, T=20-60 data_1)
         resampler="systematic",
         estimate="mean",  # weighted mean: the heaviest particle jumps and smears the map
         logodds_sticky=2 * LOG4,  # walls seen twice survive level beams passing over low obstacles
