@@ -361,6 +361,8 @@ def execute(
     """
     import papermill
 
+    from .papermill_engine import ENGINE_NAME
+
     out = Path(out_notebook)
     rep = Path(report_dir)
     if rep.exists():
@@ -377,6 +379,7 @@ def execute(
             progress_bar=False,
             execution_timeout=timeout_s,
             store_widget_state=True,
+            engine_name=ENGINE_NAME,  # papermill's engine without the Output-widget deadlock
         )
     return out
 
