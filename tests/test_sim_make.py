@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -127,3 +130,18 @@ def test_real_head_motion_is_written_repaired_and_reproduced(thor_joint_dir: Pat
     assert log.joints_rad is not None
     assert m["scans"] == len(log) == pytest.approx(20.0 * 40, abs=2)
     assert log.stamps_s[0] >= real.ts_s[0] and log.stamps_s[-1] <= real.ts_s[-1]
+
+
+@pytest.mark.slow
+def test_processes_making_the_same_data_set_at_once_make_it_once(tmp_path: Path) -> None:
+    # the report executes chapters in parallel, and each chapter calls simulate() for its data set
+    code = ("import sys; from pfslam.sim.make import simulate; "
+            "simulate('data_2', sys.argv[1], seed=0, max_scans=40, overview=False, verbose=True)")
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(tmp_path)], stdout=subprocess.PIPE, text=True,
+                              env={k: v for k, v in os.environ.items() if k != DATA_ENV})
+             for _ in range(3)]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    assert sum("cached" in o for o in outs) == 2, outs  # one made it, the two others waited and found it
+    log, _ = load_dataset(tmp_path, "data_2")
+    assert len(log) == 40

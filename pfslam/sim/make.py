@@ -27,6 +27,8 @@ import argparse
 import hashlib
 import json
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
 
@@ -196,9 +198,34 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
     -------
     Path
         ``out_dir / dataset``.
+
+    Notes
+    -----
+    Safe to call from several processes at once (the report executes chapters in parallel): an
+    exclusive lock on ``out_dir/.<dataset>.lock`` makes the others wait, then find the cache.
     """
     if dataset not in WORLD_NAMES:
         raise ValueError(f"unknown data set {dataset!r}; choose one of {', '.join(WORLD_NAMES)}")
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    with _exclusive(Path(out_dir) / f".{dataset}.lock"):
+        return _simulate(dataset, out_dir, seed, joint_dir, force, duration_s, max_scans, overview, verbose)
+
+
+@contextmanager
+def _exclusive(lock_path: Path) -> Iterator[None]:
+    """Hold an exclusive ``flock`` on ``lock_path`` (created if needed) for the ``with`` body."""
+    import fcntl
+
+    with open(lock_path, "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: str | Path | None, force: bool,
+              duration_s: float | None, max_scans: int | None, overview: bool, verbose: bool) -> Path:
     clock = {"start": time.perf_counter()}
     timings: dict[str, float] = {}
 
