@@ -11,7 +11,9 @@ export PFSLAM_DATA_DIR := $(if $(wildcard $(DATA_DIR)),$(abspath $(DATA_DIR)),)
 # PFSLAM_SIM_DIR (papermill kernels inherit the environment).
 SIM_DIR ?= build/sim
 export PFSLAM_SIM_DIR := $(abspath $(SIM_DIR))
-DATASETS := data_0 data_1 data_2 data_3 data_4
+DATASETS := data_1 data_4 data_0 data_2 data_3  # the simulated data sets, longest first
+# executions at a time (data sets, notebooks): one per core, at most 4; each gets cores/JOBS numba threads
+JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 export MPLBACKEND := Agg
 
 .PHONY: all venv test report data clean
@@ -31,8 +33,9 @@ test: venv
 	$(PY) -m pytest
 	$(VENV)/bin/mypy
 
+# JOBS at a time, longest first (simulate() locks each data set, so chapters can wait on it)
 data: venv
-	for d in $(DATASETS); do $(VENV)/bin/pfslam simulate --dataset $$d --out $(SIM_DIR) || exit 1; done
+	printf '%s\n' $(DATASETS) | xargs -P $(JOBS) -I{} env NUMBA_NUM_THREADS=$$(( $$(nproc) / $(JOBS) > 0 ? $$(nproc) / $(JOBS) : 1 )) $(VENV)/bin/pfslam simulate --dataset {} --out $(SIM_DIR)
 
 report: data
 
@@ -59,15 +62,15 @@ vendor: $(BOOK_VENDOR)
 
 # execute every chapter on its defaults (papermill), then build the HTML with execution off, -W
 book: venv vendor
-	$(PY) -m pfslam.report book --repo $(CURDIR)
+	$(PY) -m pfslam.report book --repo $(CURDIR) --jobs $(JOBS)
 
 # ... and every chapter once per report data set, one report page per data set
 report: venv vendor
-	$(PY) -m pfslam.report report --repo $(CURDIR)
+	$(PY) -m pfslam.report report --repo $(CURDIR) --jobs $(JOBS)
 
 # overwrite tests/references/ with fresh executions: only on purpose, then review and commit them
 references: venv
-	$(PY) -m pfslam.report references --repo $(CURDIR)
+	$(PY) -m pfslam.report references --repo $(CURDIR) --jobs $(JOBS)
 
 # the browser test and the reproduction test use the freshly built book
 test: book

@@ -351,13 +351,15 @@ def execute(
     report_dir: str | os.PathLike[str],
     parameters: Mapping[str, Any] | None = None,
     timeout_s: float = 1200.0,
+    env: Mapping[str, str] | None = None,
 ) -> Path:
     """Execute one chapter with papermill; figures and metrics go to ``report_dir``.
 
     The kernel runs in ``report_dir`` with ``$PFSLAM_REPORT_DIR=report_dir`` and matplotlib's inline
     backend (``make`` exports ``MPLBACKEND=Agg``, which would show no figure in a notebook; the inline
     backend renders with Agg too, so saved figures are the same). Widget state is stored in the executed notebook's metadata
-    (``metadata.widgets``), so that the static HTML can render the explorers.
+    (``metadata.widgets``), so that the static HTML can render the explorers. ``env`` adds variables to
+    the kernel's environment (the parallel report gives each kernel its share of the cores this way).
     """
     import papermill
 
@@ -369,7 +371,7 @@ def execute(
         shutil.rmtree(rep)  # figures of an earlier run must not survive into this one
     rep.mkdir(parents=True)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with _environ({REPORT_DIR_ENV: str(rep.resolve()), "MPLBACKEND": INLINE_BACKEND}):
+    with _environ({**dict(env or {}), REPORT_DIR_ENV: str(rep.resolve()), "MPLBACKEND": INLINE_BACKEND}):
         papermill.execute_notebook(
             str(chapter.source),
             str(out),
@@ -508,7 +510,7 @@ def make_offline(notebook: str | os.PathLike[str]) -> int:
 
 
 def _execute_cached(layout: Layout, chapter: Chapter, out: Path, run_dir: Path,
-                    parameters: Mapping[str, Any] | None, force: bool) -> bool:
+                    parameters: Mapping[str, Any] | None, force: bool, env: Mapping[str, str] | None = None) -> bool:
     """Execute unless ``run_dir`` was executed from exactly these sources (:func:`source_digest`).
 
     Returns whether it executed. The digest is written after a successful execution only.
@@ -517,19 +519,26 @@ def _execute_cached(layout: Layout, chapter: Chapter, out: Path, run_dir: Path,
     stamp = run_dir / "SOURCE_SHA256"
     if not force and out.exists() and stamp.exists() and stamp.read_text().strip() == digest:
         return False
-    execute(chapter, out, run_dir, parameters=parameters)
+    execute(chapter, out, run_dir, parameters=parameters, env=env)
     stamp.write_text(digest + "\n")
     return True
 
 
-def execute_book_chapters(layout: Layout, log: Any = print, force: bool = False) -> dict[str, float]:
-    """Execute every toc chapter on its defaults into ``build/executed`` and copy it to ``_generated``.
+@dataclass(frozen=True)
+class Job:
+    """One papermill execution: a chapter, its parameters, where its notebook and figures go."""
 
-    A chapter executed earlier from exactly the current sources is reused unless ``force``.
-    Returns the execution time of each chapter executed, seconds.
-    """
+    chapter: Chapter
+    out: Path
+    run_dir: Path
+    parameters: Mapping[str, Any] | None = None
+    label: str = ""
+
+
+def book_jobs(layout: Layout, log: Any = print) -> list[Job]:
+    """One :class:`Job` per toc chapter on its defaults; a chapter without its data gets a page instead."""
     layout.generated.mkdir(parents=True, exist_ok=True)
-    times = {}
+    jobs = []
     for name in toc_chapters(layout.book):
         chapter = layout.chapter(name)
         for stale in layout.generated.glob(f"{name}.*"):
@@ -539,37 +548,119 @@ def execute_book_chapters(layout: Layout, log: Any = print, force: bool = False)
             log(f"[report] {name}: needs {missing}; writing a page that says how to get it")
             (layout.generated / f"{name}.md").write_text(_no_data_page(chapter, missing))
             continue
-        t0 = time.perf_counter()
-        out = layout.executed / f"{name}.ipynb"
-        if _execute_cached(layout, chapter, out, layout.executed / name, None, force):
-            times[name] = time.perf_counter() - t0
-            log(f"[report] executed {name} in {times[name]:.1f} s")
-        else:
-            log(f"[report] {name}: up to date (executed from the same sources)")
-        make_offline(out)
-        shutil.copy2(out, layout.generated / f"{name}.ipynb")
-    return times
+        jobs.append(Job(chapter, layout.executed / f"{name}.ipynb", layout.executed / name, None, name))
+    return jobs
 
 
-def execute_report(layout: Layout, log: Any = print, force: bool = False) -> dict[str, dict[str, Path]]:
-    """Execute each chapter once per report data set (and variant); ``{dataset: {run name: report dir}}``.
-
-    Runs executed earlier from exactly the current sources and parameters are reused unless ``force``.
-    """
-    runs: dict[str, dict[str, Path]] = {}
+def report_jobs(layout: Layout) -> list[Job]:
+    """One :class:`Job` per chapter, report data set and variant (chapters whose data is present)."""
+    jobs = []
     for name in toc_chapters(layout.book):
         chapter = layout.chapter(name)
         if _missing_data(chapter) is not None:
             continue
         for dataset, run_name, parameters in chapter.report_runs():
             root = layout.executed / "report" / dataset
-            t0 = time.perf_counter()
-            if _execute_cached(layout, chapter, root / f"{run_name}.ipynb", root / run_name, parameters, force):
-                log(f"[report] executed {run_name} on {dataset} in {time.perf_counter() - t0:.1f} s")
-            else:
-                log(f"[report] {run_name} on {dataset}: up to date")
-            runs.setdefault(dataset, {})[run_name] = root / run_name
+            jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}"))
+    return jobs
+
+
+def default_workers() -> int:
+    """Executions at a time: one per core, at most 4 (each kernel also holds a few hundred MB)."""
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def _run_job(layout: Layout, job: Job, force: bool, env: Mapping[str, str] | None) -> float | None:
+    """Execute one job unless fresh; its wall time in seconds, or ``None`` when it was up to date."""
+    t0 = time.perf_counter()
+    if _execute_cached(layout, job.chapter, job.out, job.run_dir, job.parameters, force, env):
+        return time.perf_counter() - t0
+    return None
+
+
+def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool = False, log: Any = print) -> dict[str, float]:
+    """Execute ``jobs``, ``workers`` at a time; the wall time of each one executed, by label.
+
+    With several workers each execution runs in its own process (papermill changes the current folder
+    and the environment, which threads would share), and each kernel gets ``cores // workers`` numba
+    threads through ``$NUMBA_NUM_THREADS``: two one-thread kernels side by side keep both cores busy
+    through the serial parts (imports, plotting, the per-scan Python of the loop), where one two-thread
+    kernel leaves a core idle. Results do not depend on the thread count (the parallel loops are over
+    independent particles). Jobs run longest-first by a rule of thumb: chapters with report variants
+    (the full-filter, benchmark and ablation runs) before the rest. An error stops the run once the
+    executions already started have finished, and names the notebook.
+    """
+    order = sorted(range(len(jobs)), key=lambda i: (not jobs[i].chapter.report_variants or jobs[i].parameters is None, i))
+    times: dict[str, float] = {}
+
+    def done(job: Job, elapsed: float | None) -> None:
+        if elapsed is None:
+            log(f"[report] {job.label}: up to date (executed from the same sources)")
+        else:
+            times[job.label] = elapsed
+            log(f"[report] executed {job.label} in {elapsed:.1f} s")
+
+    if workers <= 1 or len(jobs) <= 1:
+        for i in order:
+            done(jobs[i], _run_job(layout, jobs[i], force, None))
+        return times
+    import multiprocessing
+    from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+
+    env = {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // workers))}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(_run_job, layout, jobs[i], force, env): jobs[i] for i in order}
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
+            for f in finished:
+                if f.exception() is None:
+                    done(futures[f], f.result())
+            failed = [f for f in finished if f.exception() is not None]
+            if failed:
+                for f in pending:
+                    f.cancel()
+                wait(pending)
+                job = futures[failed[0]]
+                raise RuntimeError(f"executing {job.chapter.source} ({job.label}) into {job.out} failed") from failed[0].exception()
+    return times
+
+
+def finish_book_chapters(layout: Layout, jobs: Sequence[Job]) -> None:
+    """Strip CDN links from the executed book chapters and copy them to ``_generated`` for the build."""
+    for job in jobs:
+        make_offline(job.out)
+        shutil.copy2(job.out, layout.generated / f"{job.chapter.name}.ipynb")
+
+
+def execute_book_chapters(layout: Layout, log: Any = print, force: bool = False, workers: int = 1) -> dict[str, float]:
+    """Execute every toc chapter on its defaults into ``build/executed`` and copy it to ``_generated``.
+
+    A chapter executed earlier from exactly the current sources is reused unless ``force``.
+    Returns the execution time of each chapter executed, seconds.
+    """
+    jobs = book_jobs(layout, log)
+    times = run_jobs(layout, jobs, workers, force, log)
+    finish_book_chapters(layout, jobs)
+    return times
+
+
+def report_runs(layout: Layout) -> dict[str, dict[str, Path]]:
+    """``{dataset: {run name: report dir}}`` of every report execution (see :func:`report_jobs`)."""
+    runs: dict[str, dict[str, Path]] = {}
+    for job in report_jobs(layout):
+        dataset = job.run_dir.parent.name
+        runs.setdefault(dataset, {})[job.run_dir.name] = job.run_dir
     return runs
+
+
+def execute_report(layout: Layout, log: Any = print, force: bool = False, workers: int = 1) -> dict[str, dict[str, Path]]:
+    """Execute each chapter once per report data set (and variant); ``{dataset: {run name: report dir}}``.
+
+    Runs executed earlier from exactly the current sources and parameters are reused unless ``force``.
+    """
+    run_jobs(layout, report_jobs(layout), workers, force, log)
+    return report_runs(layout)
 
 
 def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | None) -> None:
@@ -662,22 +753,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--repo", type=Path, default=REPO, help="repository root (default: this checkout)")
     parser.add_argument("--force", action="store_true",
                         help="execute even what was executed from the same sources before (references always do)")
+    parser.add_argument("--jobs", type=int, default=default_workers(),
+                        help=f"executions at a time, each in its own kernel (default here: {default_workers()})")
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error("--jobs must be at least 1")
     layout = Layout(args.repo.resolve())
     t0 = time.perf_counter()
-    times = execute_book_chapters(layout, force=args.force or args.what == "references")
+    force = args.force or args.what == "references"
+    jobs = book_jobs(layout)
+    report = report_jobs(layout) if args.what == "report" else []
+    # one pool for the book's chapters and the report's executions, so that both cores stay busy
+    times = run_jobs(layout, jobs + report, args.jobs, force)
+    finish_book_chapters(layout, jobs)
     if args.what == "references":
-        for name in times:
-            write_references(layout.executed / name, layout.repo / "tests" / "references" / name)
-            print(f"[report] wrote tests/references/{name}")
+        for job in jobs:
+            if job.label in times:
+                write_references(job.run_dir, layout.repo / "tests" / "references" / job.chapter.name)
+                print(f"[report] wrote tests/references/{job.chapter.name}")
         return 0
-    runs = execute_report(layout, force=args.force) if args.what == "report" else None
-    write_report_pages(layout, runs)
+    write_report_pages(layout, report_runs(layout) if args.what == "report" else None)
     t1 = time.perf_counter()
     if args.what != "execute":
         build_html(layout)
     t2 = time.perf_counter()
-    print(f"[report] executed in {t1 - t0:.1f} s, built HTML in {t2 - t1:.1f} s: {layout.html / 'index.html'}")
+    print(f"[report] executed in {t1 - t0:.1f} s ({len(times)} notebooks, {args.jobs} at a time), "
+          f"built HTML in {t2 - t1:.1f} s: {layout.html / 'index.html'}")
     return 0
 
 

@@ -1,0 +1,61 @@
+"""pfslam.report runs its executions in parallel: each job in its own process and kernel."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from pfslam import report
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _chapter(tmp_path: Path, name: str, code: str) -> report.Chapter:
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_markdown_cell(f"# {name}"),
+                nbformat.v4.new_code_cell("dataset = 'data_0'", metadata={"tags": ["parameters"]}),
+                nbformat.v4.new_code_cell(code)]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    source = tmp_path / "notebooks" / f"{name}.ipynb"
+    source.parent.mkdir(exist_ok=True)
+    nbformat.write(nb, source)
+    return report.Chapter.from_notebook(source)
+
+
+RECORD = ("import os\nfrom pfslam.report import record_metric\n"
+          "record_metric('numba_threads', int(os.environ['NUMBA_NUM_THREADS']))\n"
+          "record_metric('pid', os.getpid())\nrecord_metric('is_b', dataset == 'b')")
+
+
+@pytest.mark.slow
+def test_jobs_run_side_by_side_each_kernel_with_its_share_of_the_cores(tmp_path: Path) -> None:
+    chapter = _chapter(tmp_path, "rec", RECORD)
+    jobs = [report.Job(chapter, tmp_path / f"{d}.ipynb", tmp_path / d, {"dataset": d}, d) for d in "ab"]
+    logged: list[str] = []
+    times = report.run_jobs(report.Layout(REPO), jobs, workers=2, log=logged.append)
+    assert sorted(times) == ["a", "b"]
+    metrics = {d: report.load_metrics(tmp_path / d) for d in "ab"}
+    cores = os.cpu_count() or 1
+    assert {m["numba_threads"] for m in metrics.values()} == {max(1, cores // 2)}
+    assert metrics["a"]["pid"] != metrics["b"]["pid"]
+    assert (metrics["a"]["is_b"], metrics["b"]["is_b"]) == (0.0, 1.0)  # each got its own parameters
+    # the second call finds both fresh
+    assert report.run_jobs(report.Layout(REPO), jobs, workers=2, log=logged.append) == {}
+    assert sum("up to date" in line for line in logged) == 2
+
+
+@pytest.mark.slow
+def test_a_failing_job_fails_the_run_and_names_its_notebook(tmp_path: Path) -> None:
+    good = _chapter(tmp_path, "good", "x = 1")
+    bad = _chapter(tmp_path, "bad", "raise ValueError('broken on purpose')")
+    jobs = [report.Job(good, tmp_path / "good.ipynb", tmp_path / "good", {"dataset": "a"}, "good"),
+            report.Job(bad, tmp_path / "bad.ipynb", tmp_path / "bad", {"dataset": "a"}, "bad")]
+    with pytest.raises(RuntimeError, match=r"bad\.ipynb") as err:
+        report.run_jobs(report.Layout(REPO), jobs, workers=2, log=lambda _: None)
+    assert "broken on purpose" in str(err.value.__cause__)
+    assert not (tmp_path / "bad" / "SOURCE_SHA256").exists()  # a failed execution is never taken as fresh
+    assert json.loads((tmp_path / "bad.ipynb").read_text())["cells"]  # papermill wrote what it ran, for a person to read
