@@ -690,7 +690,10 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
             continue
         keys = sorted({k for _, _, m in rows for k in m})
         lines += [f"## {chapter.title}", ""]
-        if keys:
+        summary = _SUMMARY_TABLES.get(name)
+        if summary is not None:
+            lines += summary({(ds, run_name.partition("--")[2]): m for ds, run_name, m in rows}, chapter)
+        elif keys:
             lines += ["| data set | run | " + " | ".join(keys) + " |", "|---" * (len(keys) + 2) + "|"]
             for ds, run_name, m in rows:
                 variant = run_name.partition("--")[2] or "—"
@@ -718,6 +721,22 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
             if metrics:
                 page += ["| metric | value |", "|---|---|"] + [f"| {k} | {_fmt(v)} |" for k, v in metrics.items()] + [""]
         (report / "data" / f"{ds}.md").write_text("\n".join(page))
+
+
+def _full_filter_summary(rows: Mapping[tuple[str, str], Mapping[str, float]], chapter: Chapter) -> list[str]:
+    from .report_summary import full_filter_tables
+
+    return full_filter_tables(rows, chapter.report_variants)
+
+
+def _benchmark_summary(rows: Mapping[tuple[str, str], Mapping[str, float]], chapter: Chapter) -> list[str]:
+    from .report_summary import benchmark_table
+
+    return benchmark_table(rows)
+
+
+# chapters whose runs get a table of their own on the summary page (the others: one generic table)
+_SUMMARY_TABLES = {"07_full_filter": _full_filter_summary, "08_benchmark": _benchmark_summary}
 
 
 def _chapter_of(run_name: str) -> str:

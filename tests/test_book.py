@@ -195,3 +195,40 @@ def test_a_chapter_listed_twice_is_an_error_before_anything_executes(tmp_path: P
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: _generated/a\n  - file: _generated/a\n")
     with pytest.raises(ValueError, match="_generated/a more than once"):
         report.toc_chapters(tmp_path)
+
+
+def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> None:
+    """Chapter 7's runs give a table of every run and the 1200 vs 2000 comparison; chapter 8's a relation table."""
+    repo = tmp_path / "repo"
+    (repo / "book").mkdir(parents=True)
+    (repo / "notebooks").mkdir()
+    (repo / "book" / "_toc.yml").write_text(
+        "format: jb-book\nroot: intro\nchapters:\n  - file: _generated/07_full_filter\n  - file: _generated/08_benchmark\n")
+    variants = {f"{p}-n{n}": {"particles": n, "profile": p} for p in ("study", "best") for n in (1200, 2000)}
+    for name, meta in [("07_full_filter", {"report_datasets": ["data_0"], "report_variants": variants}),
+                       ("08_benchmark", {"report_datasets": ["intel"], "report_variants": {"whole": {"max_scans": None}}})]:
+        nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell(f"# Title of {name}")])
+        nb.metadata["pfslam"] = meta
+        nbformat.write(nb, repo / "notebooks" / f"{name}.ipynb")
+    runs: dict[str, dict[str, Path]] = {"data_0": {}, "intel": {}}
+    for k, v in enumerate(variants):
+        run = tmp_path / v
+        report.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
+        report.record_metric("map_f1", 0.5 + 0.1 * k, run)
+        report.record_metric("wall_s", 10.0 + k, run, reproducible=False)
+        runs["data_0"][f"07_full_filter--{v}"] = run
+    bench = tmp_path / "intel-whole"
+    for key, value in [("benchmark_relations_trans_mean_m", 0.0412), ("benchmark_relations_trans_std_m", 0.0511),
+                       ("benchmark_relations_rot_mean_deg", 0.85), ("benchmark_relations_rot_std_deg", 1.24),
+                       ("benchmark_relations_used", 2984), ("odometry_trans_mean_m", 7.378), ("odometry_trans_std_m", 14.345),
+                       ("odometry_relations_used", 2984)]:
+        report.record_metric(key, value, bench)
+    report.record_metric("benchmark_realtime_factor", 34.0, bench, reproducible=False)
+    runs["intel"]["08_benchmark--whole"] = bench
+    report.write_report_pages(report.Layout(repo), runs)
+    summary = (repo / "book" / "_generated" / "report" / "index.md").read_text()
+    assert "| [data_0](data/data_0.md) | best | 2000 | 0.400 | — | 0.800 | — | 13.0 | — |" in summary
+    assert "| data_0 | 0.300 → 0.400 | 0.700 → 0.800 | 0.100 → 0.200 | 0.500 → 0.600 |" in summary  # best, then study
+    assert "| [intel (whole)](data/intel.md) | pfslam: benchmark | 0.041 ± 0.051 | 0.85 ± 1.24 | 2984 | — | 34.0 |" in summary
+    assert "| [intel (whole)](data/intel.md) | pfslam: odometry | 7.378 ± 14.345 | — | 2984 | — | — |" in summary
+    assert "| intel | published: Cartographer | 0.023 ± 0.024 | 0.45 ± 1.33 | all | — | — |" in summary
