@@ -41,6 +41,7 @@ executes everything again.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -382,6 +383,9 @@ def execute(
             execution_timeout=timeout_s,
             store_widget_state=True,
             engine_name=ENGINE_NAME,  # papermill's engine without the Output-widget deadlock
+            # the kernel's own log: errors only (not its 'running over TCP' warning at every start);
+            # warnings raised by a chapter's code still show in the notebook
+            extra_arguments=["--IPKernelApp.log_level=ERROR"],
         )
     return out
 
@@ -552,14 +556,40 @@ def book_jobs(layout: Layout, log: Any = print) -> list[Job]:
     return jobs
 
 
+def default_parameters(chapter: Chapter) -> dict[str, Any]:
+    """The values of the chapter's ``parameters`` cell (those that are Python literals)."""
+    import ast
+
+    import papermill
+
+    out = {}
+    for name, p in papermill.inspect_notebook(str(chapter.source)).items():
+        try:
+            out[name] = ast.literal_eval(p["default"])
+        except (ValueError, SyntaxError):
+            pass
+    return out
+
+
+def _same_as_book(chapter: Chapter, parameters: Mapping[str, Any], defaults: Mapping[str, Any]) -> bool:
+    return all(k in defaults and defaults[k] == v and type(defaults[k]) is type(v) for k, v in parameters.items())
+
+
 def report_jobs(layout: Layout) -> list[Job]:
-    """One :class:`Job` per chapter, report data set and variant (chapters whose data is present)."""
+    """One :class:`Job` per chapter, report data set and variant (chapters whose data is present).
+
+    A report run whose parameters are the chapter's defaults is the book's execution of the chapter:
+    it gets no job of its own (:func:`report_runs` points at the book's execution instead).
+    """
     jobs = []
     for name in toc_chapters(layout.book):
         chapter = layout.chapter(name)
         if _missing_data(chapter) is not None:
             continue
+        defaults = default_parameters(chapter)
         for dataset, run_name, parameters in chapter.report_runs():
+            if _same_as_book(chapter, parameters, defaults):
+                continue
             root = layout.executed / "report" / dataset
             jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}"))
     return jobs
@@ -646,11 +676,19 @@ def execute_book_chapters(layout: Layout, log: Any = print, force: bool = False,
 
 
 def report_runs(layout: Layout) -> dict[str, dict[str, Path]]:
-    """``{dataset: {run name: report dir}}`` of every report execution (see :func:`report_jobs`)."""
+    """``{dataset: {run name: report dir}}`` of every report execution (see :func:`report_jobs`).
+
+    A run with the chapter's default parameters is the book's execution, ``build/executed/<chapter>``.
+    """
     runs: dict[str, dict[str, Path]] = {}
-    for job in report_jobs(layout):
-        dataset = job.run_dir.parent.name
-        runs.setdefault(dataset, {})[job.run_dir.name] = job.run_dir
+    for name in toc_chapters(layout.book):
+        chapter = layout.chapter(name)
+        if _missing_data(chapter) is not None:
+            continue
+        defaults = default_parameters(chapter)
+        for dataset, run_name, parameters in chapter.report_runs():
+            same = _same_as_book(chapter, parameters, defaults)
+            runs.setdefault(dataset, {})[run_name] = layout.executed / (name if same else f"report/{dataset}/{run_name}")
     return runs
 
 
@@ -780,10 +818,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     layout = Layout(args.repo.resolve())
     t0 = time.perf_counter()
     force = args.force or args.what == "references"
-    jobs = book_jobs(layout)
+    log = functools.partial(print, flush=True)  # progress shows in a log file as it happens
+    jobs = book_jobs(layout, log)
     report = report_jobs(layout) if args.what == "report" else []
+    log(f"[report] {len(jobs) + len(report)} executions, {args.jobs} at a time")
     # one pool for the book's chapters and the report's executions, so that both cores stay busy
-    times = run_jobs(layout, jobs + report, args.jobs, force)
+    times = run_jobs(layout, jobs + report, args.jobs, force, log)
     finish_book_chapters(layout, jobs)
     if args.what == "references":
         for job in jobs:

@@ -232,3 +232,23 @@ def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> 
     assert "| [intel (whole)](data/intel.md) | pfslam: benchmark | 0.041 ± 0.051 | 0.85 ± 1.24 | 2984 | — | 34.0 |" in summary
     assert "| [intel (whole)](data/intel.md) | pfslam: odometry | 7.378 ± 14.345 | — | 2984 | — | — |" in summary
     assert "| intel | published: Cartographer | 0.023 ± 0.024 | 0.45 ± 1.33 | all | — | — |" in summary
+
+
+def test_a_report_run_on_the_defaults_reuses_the_book_execution(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    (repo / "book").mkdir(parents=True)
+    (repo / "notebooks").mkdir()
+    (repo / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: _generated/01_x\n")
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# X"),
+                                         nbformat.v4.new_code_cell('dataset = "data_0"  # the data set\nseed = 0',
+                                                                   metadata={"tags": ["parameters"]})])
+    nb.metadata["pfslam"] = {"report_datasets": ["data_0", "data_1"]}
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, repo / "notebooks" / "01_x.ipynb")
+    layout = report.Layout(repo)
+    assert report.default_parameters(layout.chapter("01_x")) == {"dataset": "data_0", "seed": 0}
+    assert [j.label for j in report.report_jobs(layout)] == ["01_x on data_1"]
+    runs = report.report_runs(layout)
+    assert runs == {"data_0": {"01_x": layout.executed / "01_x"}, "data_1": {"01_x": layout.executed / "report" / "data_1" / "01_x"}}
+    # a value equal in Python but of another type is another run (papermill would inject it as written)
+    assert not report._same_as_book(layout.chapter("01_x"), {"seed": 0.0}, {"seed": 0})
