@@ -4,7 +4,7 @@
 # toc only points at executed copies in _generated/.
 title: "Particle-filter SLAM with pfslam"
 author: "pfslam developers"
-copyright: "2025"
+copyright: "2026"
 logo: ""
 only_build_toc_files: true
 exclude_patterns: [_build, _vendor, node_modules, Thumbs.db, .DS_Store, "**.ipynb_checkpoints"]
