@@ -117,6 +117,38 @@ def se2_relative(a: ArrayLike, b: ArrayLike) -> F64:
     return se2_compose(se2_inverse(a), b)
 
 
+def body_to_map_xy(pose: ArrayLike, xy_m: ArrayLike) -> F64:
+    """Points ``[x_m, y_m]`` of the body frame at one body pose, in the map frame: ``pose ⊕ [x, y, 0]``.
+
+    Parameters
+    ----------
+    pose : (3,) array_like of float
+        Body pose ``[x_m, y_m, yaw_rad]`` in the map frame.
+    xy_m : (..., 2) array_like of float
+        Points in the body frame, e.g. ``(M, 2)`` scan end points or one ``(2,)`` lidar origin.
+
+    Returns
+    -------
+    (..., 2) ndarray of float64
+        The same points in the map frame (the same numbers as :func:`se2_compose` of the points
+        with a zero heading).
+
+    Examples
+    --------
+    >>> body_to_map_xy([1.0, 0.0, np.pi / 2], [[1.0, 0.0], [0.0, 2.0]]).round(6).tolist()
+    [[1.0, 1.0], [-1.0, 0.0]]
+    >>> body_to_map_xy([1.0, 0.0, np.pi / 2], [1.0, 0.0]).round(6).tolist()
+    [1.0, 1.0]
+    """
+    p = np.asarray(pose, dtype=np.float64)
+    if p.shape != (3,):
+        raise ValueError(f"pose must have shape (3,) [x_m, y_m, yaw_rad], got {p.shape}")
+    xy = np.asarray(xy_m, dtype=np.float64)
+    if xy.ndim == 0 or xy.shape[-1] != 2:
+        raise ValueError(f"xy_m must have shape (..., 2), got {xy.shape}")
+    return se2_compose(p, np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1))[..., :2]
+
+
 def se2_to_matrix(pose: ArrayLike) -> F64:
     """Planar poses as ``(..., 3, 3)`` homogeneous matrices."""
     p = np.asarray(pose, dtype=np.float64)

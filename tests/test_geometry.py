@@ -3,6 +3,7 @@ import pytest
 
 from pfslam.geometry import (
     apply_transform,
+    body_to_map_xy,
     circular_mean,
     rot_y,
     rot_z,
@@ -76,3 +77,23 @@ def test_thor_scan_to_body_level_head():
 def test_planar_laser_mount():
     laser = PlanarLaser(mount_x_m=0.04)
     assert np.allclose(laser.scan_to_body([1.0], [0.0]), [[1.04, 0.0, 0.0]])
+
+
+def test_body_to_map_xy_is_se2_compose_at_zero_heading_bit_for_bit():
+    rng = np.random.default_rng(3)
+    pose = np.array([1.5, -2.0, 2.7])
+    xy = rng.uniform(-10, 10, (7, 2))
+    ref = se2_compose(pose, np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
+    assert np.array_equal(body_to_map_xy(pose, xy), ref)
+    assert np.array_equal(body_to_map_xy(pose, xy[0]), ref[0])  # one point, shape (2,)
+    assert body_to_map_xy(pose, np.zeros((0, 2))).shape == (0, 2)
+    # back to the body frame through the inverse pose
+    assert np.allclose(body_to_map_xy(se2_inverse(pose), body_to_map_xy(pose, xy)), xy, atol=1e-12)
+
+
+def test_body_to_map_xy_exact_small_case_and_bad_shapes():
+    assert np.allclose(body_to_map_xy([2.0, 1.0, np.pi], [[1.0, 0.5]]), [[1.0, 0.5]])
+    with pytest.raises(ValueError, match=r"pose must have shape \(3,\)"):
+        body_to_map_xy([[0.0, 0.0, 0.0]], [[1.0, 0.0]])
+    with pytest.raises(ValueError, match=r"xy_m must have shape \(\.\.\., 2\)"):
+        body_to_map_xy([0.0, 0.0, 0.0], [[1.0, 0.0, 0.0]])
