@@ -136,3 +136,75 @@ def predict_se2(
     out[:, 1] = p[:, 1] + sn * e[:, 0] + c * e[:, 1]
     out[:, 2] = wrap_angle(p[:, 2] + e[:, 2])
     return out
+
+
+MOTION_MODELS = ("additive", "se2")
+"""The prediction models by name, as :class:`pfslam.SlamConfig` names them (``motion``)."""
+
+
+def predict_sequence(
+    poses: ArrayLike,
+    increments: ArrayLike,
+    noise_std: ArrayLike,
+    rng: np.random.Generator,
+    motion: str = "additive",
+    noise_per_motion: ArrayLike | None = None,
+    keep_every: int | None = None,
+) -> tuple[F64, F64]:
+    """Predict over a sequence of odometry increments with no update in between (dead-reckoned particles).
+
+    The same draws, in the same order, as calling :func:`predict_additive` (``motion="additive"``) or
+    :func:`predict_se2` (``motion="se2"``) once per increment with the same ``rng``.
+
+    Parameters
+    ----------
+    poses : (N, 3) array_like of float
+        Particles ``[x_m, y_m, yaw_rad]`` at the start, map frame.
+    increments : (S, 3) array_like of float
+        One increment per step: in the odometry frame for ``"additive"`` (``log.odom_delta()[1:]``),
+        in the previous body frame for ``"se2"`` (``log.odom_increment_body()[1:]``).
+    noise_std : float or (3,) array_like of float
+        Standard deviation of the noise per step ``[x_m, y_m, yaw_rad]``.
+    rng : numpy.random.Generator
+    motion : {"additive", "se2"}
+    noise_per_motion : float or (3,) array_like of float, optional
+        ``"se2"`` only, as in :func:`predict_se2`.
+    keep_every : int, optional
+        Keep the particles after every ``keep_every``-th step (``None``: keep only the start).
+
+    Returns
+    -------
+    poses : (N, 3) ndarray of float64
+        The particles after the last step.
+    kept : (1 + S // keep_every, N, 3) ndarray of float64
+        The start, then the particles after steps ``keep_every, 2·keep_every, …`` (``(1, N, 3)`` when
+        ``keep_every`` is ``None``).
+
+    Examples
+    --------
+    Without noise, a particle facing +y walks along +y under the SE(2) model:
+
+    >>> end, kept = predict_sequence([[0.0, 0.0, np.pi / 2]], [[1.0, 0.0, 0.0]] * 3, 0.0,
+    ...                              np.random.default_rng(0), motion="se2", keep_every=1)
+    >>> end.round(6).tolist(), kept.shape
+    ([[0.0, 3.0, 1.570796]], (4, 1, 3))
+    """
+    if motion not in MOTION_MODELS:
+        raise ValueError(f"motion must be one of {MOTION_MODELS}, got {motion!r}")
+    if motion == "additive" and noise_per_motion is not None:
+        raise ValueError("noise_per_motion is for motion='se2' only")
+    if keep_every is not None and keep_every < 1:
+        raise ValueError(f"keep_every must be at least 1 or None, got {keep_every}")
+    p = _checked_poses(poses)
+    steps = np.asarray(increments, dtype=np.float64)
+    if steps.ndim != 2 or steps.shape[1] != 3:
+        raise ValueError(f"increments must have shape (S, 3), got {steps.shape}")
+    kept = [p]
+    for i, u in enumerate(steps, start=1):
+        if motion == "additive":
+            p = predict_additive(p, u, noise_std, rng)
+        else:
+            p = predict_se2(p, u, noise_std, rng, noise_per_motion)
+        if keep_every is not None and i % keep_every == 0:
+            kept.append(p)
+    return p, np.stack(kept)

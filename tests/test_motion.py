@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from pfslam.geometry import se2_compose, wrap_angle
-from pfslam.motion import noise_vector, predict_additive, predict_se2
+from pfslam.motion import noise_vector, predict_additive, predict_se2, predict_sequence
 
 
 def test_additive_without_noise_adds_the_delta_in_the_odometry_frame():
@@ -58,3 +58,44 @@ def test_bad_noise_and_shapes_are_refused():
         predict_se2(np.zeros((2, 2)), [0, 0, 0], 0.1, rng)
     with pytest.raises(ValueError, match=r"\(3,\)"):
         predict_additive(np.zeros((2, 3)), [0, 0], 0.1, rng)
+
+
+@pytest.mark.parametrize("motion, per_motion", [("additive", None), ("se2", None), ("se2", [0.05, 0.05, 0.1])])
+def test_predict_sequence_is_predict_step_by_step_with_the_same_rng(motion, per_motion):
+    rng = np.random.default_rng(4)
+    increments = rng.normal(0.0, [0.05, 0.01, 0.02], (23, 3))
+    start = rng.normal(0.0, 1.0, (6, 3))
+    end, kept = predict_sequence(start, increments, [0.01, 0.02, 0.03], np.random.default_rng(0), motion,
+                                 noise_per_motion=per_motion, keep_every=5)
+    step_rng = np.random.default_rng(0)
+    p, ref = start, [start]
+    for i, u in enumerate(increments, start=1):
+        if motion == "additive":
+            p = predict_additive(p, u, [0.01, 0.02, 0.03], step_rng)
+        else:
+            p = predict_se2(p, u, [0.01, 0.02, 0.03], step_rng, per_motion)
+        if i % 5 == 0:
+            ref.append(p)
+    assert np.array_equal(end, p)
+    assert kept.shape == (1 + 23 // 5, 6, 3) and np.array_equal(kept, np.stack(ref))
+
+
+def test_predict_sequence_keeps_only_the_start_by_default_and_handles_no_steps():
+    start = np.zeros((3, 3))
+    end, kept = predict_sequence(start, np.ones((4, 3)) * [0.1, 0.0, 0.0], 0.0, np.random.default_rng(0))
+    assert kept.shape == (1, 3, 3) and np.array_equal(kept[0], start)
+    assert np.allclose(end, [[0.4, 0.0, 0.0]] * 3)
+    end, kept = predict_sequence(start, np.zeros((0, 3)), 0.1, np.random.default_rng(0), keep_every=1)
+    assert np.array_equal(end, start) and kept.shape == (1, 3, 3)
+
+
+def test_predict_sequence_refuses_bad_arguments():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="motion must be one of"):
+        predict_sequence(np.zeros((2, 3)), np.zeros((1, 3)), 0.1, rng, motion="se3")
+    with pytest.raises(ValueError, match="se2' only"):
+        predict_sequence(np.zeros((2, 3)), np.zeros((1, 3)), 0.1, rng, noise_per_motion=0.1)
+    with pytest.raises(ValueError, match="keep_every"):
+        predict_sequence(np.zeros((2, 3)), np.zeros((1, 3)), 0.1, rng, keep_every=0)
+    with pytest.raises(ValueError, match=r"\(S, 3\)"):
+        predict_sequence(np.zeros((2, 3)), np.zeros(3), 0.1, rng)
