@@ -15,6 +15,8 @@ that round-off can never send an index past the last particle.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -149,3 +151,41 @@ def effective_sample_size(weights: ArrayLike) -> float:
 
 RESAMPLERS = {"stratified": stratified, "systematic": systematic, "multinomial": multinomial}
 """The resamplers by name, as :class:`pfslam.SlamConfig` names them."""
+
+
+def copy_counts(
+    resampler: Callable[[ArrayLike, np.random.Generator], I64],
+    weights: ArrayLike,
+    trials: int,
+    rng: np.random.Generator,
+) -> I64:
+    """How many copies of each particle a resampler makes, over ``trials`` independent resamplings.
+
+    Parameters
+    ----------
+    resampler : callable
+        ``resampler(weights, rng) -> (N,) indices``, e.g. :func:`stratified` or a value of :data:`RESAMPLERS`.
+    weights : (N,) array_like of float
+        Non-negative weights summing to 1 (within 1e-6), the same in every trial.
+    trials : int
+        Number of resamplings (at least 1), drawn one after the other from ``rng``.
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    (trials, N) ndarray of int64
+        Row ``t``: the copies of each particle in trial ``t``; every row sums to ``N``. Its column
+        means estimate ``N·w`` (every resampler here is unbiased), its column variances the spread.
+
+    Examples
+    --------
+    Systematic resampling keeps a particle ``floor(N w)`` or ``ceil(N w)`` times:
+
+    >>> counts = copy_counts(systematic, [0.5, 0.3, 0.2], 1000, np.random.default_rng(0))
+    >>> counts.shape, sorted(np.unique(counts[:, 1]).tolist())
+    ((1000, 3), [0, 1])
+    """
+    w = _checked_weights(weights)
+    if trials < 1:
+        raise ValueError(f"trials must be at least 1, got {trials}")
+    return np.stack([np.bincount(resampler(w, rng), minlength=len(w)) for _ in range(trials)]).astype(np.int64)

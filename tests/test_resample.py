@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from pfslam.resample import effective_sample_size, multinomial, stratified, systematic
+from pfslam.resample import copy_counts, effective_sample_size, multinomial, stratified, systematic
 
 RESAMPLERS = [stratified, systematic, multinomial]
 
@@ -100,3 +100,32 @@ def test_effective_sample_size():
     assert effective_sample_size([1.0]) == 1.0
     with pytest.raises(ValueError):
         effective_sample_size([0.3, 0.3])
+
+
+@pytest.mark.parametrize("fn", RESAMPLERS)
+def test_copy_counts_is_the_bincount_of_repeated_resamplings(fn):
+    w = np.random.default_rng(8).dirichlet(np.ones(12))
+    counts = copy_counts(fn, w, 50, np.random.default_rng(0))
+    rng = np.random.default_rng(0)
+    ref = np.stack([np.bincount(fn(w, rng), minlength=12) for _ in range(50)])
+    assert counts.dtype == np.int64 and counts.shape == (50, 12)
+    assert np.array_equal(counts, ref)
+    assert np.all(counts.sum(axis=1) == 12)
+
+
+def test_copy_counts_statistics():
+    w = np.array([0.55, 0.3, 0.1, 0.05])
+    sys_counts = copy_counts(systematic, w, 4000, np.random.default_rng(1))
+    assert np.all((sys_counts >= np.floor(4 * w)) & (sys_counts <= np.ceil(4 * w)))
+    multi = copy_counts(multinomial, w, 4000, np.random.default_rng(2))
+    assert np.allclose(multi.mean(axis=0), 4 * w, atol=0.05)  # unbiased
+    assert np.allclose(multi.var(axis=0), 4 * w * (1 - w), rtol=0.1)  # binomial variance
+    assert np.array_equal(copy_counts(stratified, [1.0, 0.0], 3, np.random.default_rng(3)), [[2, 0]] * 3)
+
+
+def test_copy_counts_refuses_bad_arguments():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="trials"):
+        copy_counts(systematic, [0.5, 0.5], 0, rng)
+    with pytest.raises(ValueError, match="sum to 1"):
+        copy_counts(systematic, [0.5, 0.6], 3, rng)
