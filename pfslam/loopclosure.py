@@ -367,6 +367,132 @@ def match_submap(
     return p[0], float(ll[0]), normalised_score(float(ll[0]), len(pts), floor)
 
 
+def match_hessian(
+    field: ArrayLike, grid: GridSpec, floor: float, points_body: ArrayLike, pose: ArrayLike, h_xy_m: float, h_yaw_rad: float
+) -> F64:
+    """``−∇² ll`` of the scan log-likelihood at a pose, by central differences (the match's information
+    up to a scale: small along a corridor, large across it).
+
+    Parameters
+    ----------
+    field, grid, floor
+        As :func:`match_submap` (the field's floor: :func:`pfslam.scanmatch.field_floor`).
+    points_body : (B, 2) array_like of float
+    pose : (3,) array_like of float
+        ``[x_m, y_m, yaw_rad]`` in the field's frame, e.g. the result of :func:`match_submap`.
+    h_xy_m, h_yaw_rad : float
+        Difference steps.
+
+    Returns
+    -------
+    (3, 3) ndarray of float64
+        Symmetric; rows and columns ``x, y, yaw``.
+
+    Examples
+    --------
+    A field that is a parabola across y and flat along x (a corridor wall): no curvature along x.
+
+    >>> spec = GridSpec(0.1, 0.0, 0.0, 40, 40)
+    >>> y = spec.cell_to_world(np.stack(np.meshgrid(np.arange(40), np.arange(40), indexing="ij"), -1))[..., 1]
+    >>> f = (-0.5 * ((y - 2.0) / 0.5) ** 2).astype(np.float32)
+    >>> H = match_hessian(f, spec, -50.0, [[0.0, 0.0]], [2.0, 2.0, 0.0], 0.1, 0.01)
+    >>> (np.round(H[:2, :2], 6) + 0.0).tolist()
+    [[0.0, 0.0], [0.0, 4.0]]
+    """
+    p0 = np.asarray(pose, dtype=np.float64).reshape(3)
+    h = np.array([h_xy_m, h_xy_m, h_yaw_rad], dtype=np.float64)
+    eye = np.eye(3) * h
+    cand = [p0]
+    for a in range(3):
+        cand += [p0 + eye[a], p0 - eye[a]]
+    for a in range(3):
+        for b in range(a + 1, 3):
+            cand += [p0 + eye[a] + eye[b], p0 + eye[a] - eye[b], p0 - eye[a] + eye[b], p0 - eye[a] - eye[b]]
+    ll = scan_log_likelihood(np.array(cand), points_body, field, grid, floor)
+    H = np.empty((3, 3))
+    for a in range(3):
+        H[a, a] = -(ll[1 + 2 * a] - 2 * ll[0] + ll[2 + 2 * a]) / h[a] ** 2
+    k = 7
+    for a in range(3):
+        for b in range(a + 1, 3):
+            pp, pm, mp, mm = ll[k : k + 4]
+            H[a, b] = H[b, a] = -(pp - pm - mp + mm) / (4 * h[a] * h[b])
+            k += 4
+    return H
+
+
+def anisotropic_information(hessian: ArrayLike, sigma_xy_m: float, sigma_yaw_rad: float, min_ratio: float = 0.0) -> F64:
+    """Information of a match: ``1/sigma²`` along its best-constrained direction in the plane, less along
+    the others in proportion to the curvature of the score (a corridor's length gets ~0).
+
+    Parameters
+    ----------
+    hessian : (3, 3) array_like of float
+        :func:`match_hessian`.
+    sigma_xy_m, sigma_yaw_rad : float
+        Standard deviations of a well-constrained match.
+    min_ratio : float
+        Floor of the ratio of the two planar eigenvalues.
+
+    Returns
+    -------
+    (3, 3) ndarray of float64
+        Diagonal in yaw (``1/sigma_yaw_rad²``); the xy block ``V diag(1, r) Vᵀ / sigma_xy_m²`` with ``V`` the
+        eigenvectors of the xy block of the Hessian and ``r = max(λ_min / λ_max, min_ratio)`` (eigenvalues
+        clipped at 0; all zero: ``r = min_ratio`` in every direction).
+
+    >>> anisotropic_information([[0, 0, 0], [0, 4, 0], [0, 0, 1]], 0.1, 0.01).round(6).tolist()
+    [[0.0, 0.0, 0.0], [0.0, 100.0, 0.0], [0.0, 0.0, 10000.0]]
+    """
+    H = np.asarray(hessian, dtype=np.float64).reshape(3, 3)
+    lam, vec = np.linalg.eigh(0.5 * (H[:2, :2] + H[:2, :2].T))
+    lam = np.maximum(lam, 0.0)
+    ratio = np.full(2, float(min_ratio)) if lam[1] <= 0 else np.maximum(lam / lam[1], min_ratio)
+    out = np.zeros((3, 3))
+    out[:2, :2] = (vec * ratio) @ vec.T / sigma_xy_m**2
+    out[2, 2] = 1.0 / sigma_yaw_rad**2
+    return out
+
+
+def closure_correction(anchor_pose: ArrayLike, node_pose: ArrayLike, z: ArrayLike) -> F64:
+    """The map-frame correction ``T`` that a loop closure asks of a node: ``T ⊕ node_pose = anchor_pose ⊕ z``.
+
+    Parameters
+    ----------
+    anchor_pose, node_pose : (3,) array_like of float
+        Current estimates (map frame) of the submap's anchor and of the node.
+    z : (3,) array_like of float
+        The closure: the node's pose in the anchor's frame.
+
+    Returns
+    -------
+    (3,) ndarray of float64
+        ``(anchor ⊕ z) ⊕ node⁻¹``; ``[0, 0, 0]`` when the closure agrees with the estimates.
+
+    >>> closure_correction([0, 0, 0], [1.0, 0.0, 0.0], [1.0, 0.5, 0.0]).round(6).tolist()
+    [0.0, 0.5, 0.0]
+    """
+    from .geometry import se2_inverse
+
+    return se2_compose(se2_compose(anchor_pose, z), se2_inverse(node_pose))
+
+
+def corrections_agree(a: ArrayLike, b: ArrayLike, at_pose: ArrayLike, tol_xy_m: float, tol_yaw_rad: float) -> bool:
+    """Whether two map-frame corrections move a pose to within ``tol_xy_m`` and ``tol_yaw_rad`` of each other.
+
+    Two true loop closures of neighbouring nodes ask (nearly) the same rigid correction; closures that
+    alias a corridor or a twin room scatter. ``b`` may be ``[0, 0, 0]``: agreement with the estimate.
+
+    >>> corrections_agree([0.1, 0, 0], [0.15, 0, 0], [5, 0, 0], 0.1, 0.01), corrections_agree([0, 0, 0.02], [0, 0, 0], [5, 0, 0], 0.05, 0.05)
+    (True, False)
+    """
+    pa = se2_compose(a, at_pose)
+    pb = se2_compose(b, at_pose)
+    d = pa - pb
+    dyaw = math.remainder(float(d[2]), 2 * math.pi)
+    return bool(math.hypot(float(d[0]), float(d[1])) <= tol_xy_m and abs(dyaw) <= tol_yaw_rad)
+
+
 def candidate_submaps(
     pose_xy_m: ArrayLike,
     submap_centres_xy_m: ArrayLike,

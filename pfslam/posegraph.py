@@ -16,6 +16,8 @@ remove the gauge freedom.
 * :func:`edge_jacobians` — their analytic Jacobians ``A = ∂e/∂x_i`` and ``B = ∂e/∂x_j``.
 * :func:`robust_weights` — the IRLS weights of the robust kernels.
 * :func:`optimize` — the optimisation; returns :class:`GraphSolution`.
+* :func:`path_variance` — an upper bound of the variance between nodes: the smallest sum of edge
+  variances along a path (Dijkstra), for gating loop closures against the drift the graph allows.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
@@ -322,3 +325,45 @@ def optimize(
     return GraphSolution(
         poses=p, errors=e, mahalanobis=np.sqrt(s2), weights=w, cost_start=cost0, cost=cost, iterations=accepted
     )
+
+
+def path_variance(n: int, i: ArrayLike, j: ArrayLike, variance: ArrayLike, source: int) -> F64:
+    """Smallest sum of edge variances along any path from ``source`` to every node (``inf`` if unreached).
+
+    Along a chain of edges with independent errors the variance of the relative pose is the sum of the
+    edges' variances (to first order, ignoring the lever arm of heading errors); where the graph offers
+    several paths, the best one bounds the uncertainty from above.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    i, j : (M,) array_like of int
+        Edges (undirected here).
+    variance : (M,) array_like of float
+        A positive variance per edge (e.g. of its translation, m²).
+    source : int
+
+    Returns
+    -------
+    (n,) ndarray of float64
+
+    >>> path_variance(4, [0, 1, 2, 0, 1], [1, 2, 3, 3, 0], [1.0, 1.0, 1.0, 0.5, 0.25], 0).tolist()
+    [0.0, 0.25, 1.25, 0.5]
+    """
+    ii = np.asarray(i, dtype=np.int64).reshape(-1)
+    jj = np.asarray(j, dtype=np.int64).reshape(-1)
+    v = np.asarray(variance, dtype=np.float64).reshape(-1)
+    if not (len(ii) == len(jj) == len(v)):
+        raise ValueError("path_variance: i, j and variance must have the same length")
+    if np.any(v <= 0):
+        raise ValueError("path_variance: edge variances must be positive")
+    # parallel edges: keep the smallest variance (a sparse matrix would add them)
+    a, b = np.minimum(ii, jj), np.maximum(ii, jj)
+    order = np.lexsort((v, b, a))
+    a, b, v = a[order], b[order], v[order]
+    first = np.r_[True, (a[1:] != a[:-1]) | (b[1:] != b[:-1])]
+    ii, jj, v = a[first], b[first], v[first]
+    g = sp.coo_matrix((v, (ii, jj)), shape=(n, n)).tocsr()
+    out: F64 = csgraph.dijkstra(g, directed=False, indices=int(source))
+    return out

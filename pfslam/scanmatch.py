@@ -247,9 +247,20 @@ def scan_log_likelihood(poses: ArrayLike, points_body: ArrayLike, field: ArrayLi
 # --- the hill climb -------------------------------------------------------------------------------
 
 
+@numba.njit(cache=True, inline="always")
+def _penalty(x, y, yaw, px, py, pa, wxy, wa):  # pragma: no cover - compiled
+    dx = x - px
+    dy = y - py
+    da = yaw - pa
+    return -0.5 * (wxy * (dx * dx + dy * dy) + wa * da * da)
+
+
 @numba.njit(cache=True)
-def _climb(x, y, yaw, bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvings, max_iters):  # pragma: no cover
-    best = _score(x, y, yaw, bx, by, f, x0, y0, inv, floor)
+def _climb(x, y, yaw, bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvings, max_iters,
+           px=0.0, py=0.0, pa=0.0, wxy=0.0, wa=0.0):  # pragma: no cover
+    # maximises the scan log-likelihood plus the motion prior −½ (wxy |t − p|² + wa (yaw − pa)²);
+    # with wxy = wa = 0 the prior adds exactly −0.0, and the climb is the plain one bit for bit
+    best = _score(x, y, yaw, bx, by, f, x0, y0, inv, floor) + _penalty(x, y, yaw, px, py, pa, wxy, wa)
     sxy = xy_step
     syaw = yaw_step
     halvings = 0
@@ -261,7 +272,8 @@ def _climb(x, y, yaw, bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvin
             dx = sxy if k == 0 else (-sxy if k == 1 else 0.0)
             dy = sxy if k == 2 else (-sxy if k == 3 else 0.0)
             da = syaw if k == 4 else (-syaw if k == 5 else 0.0)
-            s = _score(x + dx, y + dy, yaw + da, bx, by, f, x0, y0, inv, floor)
+            s = _score(x + dx, y + dy, yaw + da, bx, by, f, x0, y0, inv, floor) + _penalty(
+                x + dx, y + dy, yaw + da, px, py, pa, wxy, wa)
             if s > s_best:
                 s_best = s
                 k_best = k
@@ -291,7 +303,8 @@ def _climb(x, y, yaw, bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvin
 
 def _climb_many_py(p, bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvings, max_iters, out, ll):  # pragma: no cover
     for i in numba.prange(p.shape[0]):
-        x, y, a, s = _climb(p[i, 0], p[i, 1], p[i, 2], bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvings, max_iters)
+        x, y, a, s = _climb(p[i, 0], p[i, 1], p[i, 2], bx, by, f, x0, y0, inv, floor, xy_step, yaw_step, n_halvings, max_iters,
+                            0.0, 0.0, 0.0, 0.0, 0.0)
         out[i, 0] = x
         out[i, 1] = y
         out[i, 2] = a
@@ -407,6 +420,8 @@ def match_scan(
     yaw_step_rad: float = 0.02,
     n_halvings: int = 4,
     max_iters: int = 40,
+    prior_xy_m: float | None = None,
+    prior_yaw_rad: float | None = None,
 ) -> tuple[F64, float]:
     """Best pose of one scan against the map: a correlative window search, then the hill climb.
 
@@ -423,13 +438,27 @@ def match_scan(
         Spacing of the search window.
     xy_step_m, yaw_step_rad, n_halvings, max_iters
         The hill climb, as :func:`refine_poses`.
+    prior_xy_m, prior_yaw_rad : float or None
+        A motion prior: standard deviations (m, rad) of the correction from ``pose`` (the odometry
+        prediction). When either is set, the search and the climb maximise the scan log-likelihood
+        plus ``−½ (|t − t₀|² / prior_xy_m² + (yaw − yaw₀)² / prior_yaw_rad²)`` (an unset one weighs 0);
+        ``None`` for both: no prior (the plain match, bit for bit).
 
     Returns
     -------
     pose : (3,) ndarray of float64
     log_likelihood : float
+        The scan log-likelihood at ``pose`` (without the prior).
     """
+    for name, v in (("prior_xy_m", prior_xy_m), ("prior_yaw_rad", prior_yaw_rad)):
+        if v is not None and not (v > 0):
+            raise ValueError(f"match_scan: {name} must be positive or None, got {v}")
     p0 = np.asarray(pose, dtype=np.float64).reshape(3)
+    if prior_xy_m is not None or prior_yaw_rad is not None:
+        return _match_with_prior(p0, points_body, field, grid, floor, search_xy_m, search_yaw_rad, search_xy_step_m,
+                                 search_yaw_step_rad, xy_step_m, yaw_step_rad, n_halvings, max_iters,
+                                 0.0 if prior_xy_m is None else prior_xy_m**-2,
+                                 0.0 if prior_yaw_rad is None else prior_yaw_rad**-2)
     nx = int(round(search_xy_m / search_xy_step_m)) if search_xy_m > 0 else 0
     na = int(round(search_yaw_rad / search_yaw_step_rad)) if search_yaw_rad > 0 else 0
     if nx or na:
@@ -442,6 +471,32 @@ def match_scan(
         p0 = p0 + g[int(np.argmax(s))]
     out, ll = refine_poses(p0[None], points_body, field, grid, floor, xy_step_m, yaw_step_rad, n_halvings, max_iters)
     return out[0], float(ll[0])
+
+
+def _match_with_prior(
+    p0: F64, points_body: ArrayLike, field: ArrayLike, grid: GridSpec, floor: float, search_xy_m: float,
+    search_yaw_rad: float, search_xy_step_m: float, search_yaw_step_rad: float, xy_step_m: float,
+    yaw_step_rad: float, n_halvings: int, max_iters: int, w_xy: float, w_yaw: float,
+) -> tuple[F64, float]:
+    """:func:`match_scan` maximising the log-likelihood plus the motion prior around ``p0``."""
+    _check_climb(xy_step_m, yaw_step_rad, n_halvings, max_iters)
+    start = p0.copy()
+    nx = int(round(search_xy_m / search_xy_step_m)) if search_xy_m > 0 else 0
+    na = int(round(search_yaw_rad / search_yaw_step_rad)) if search_yaw_rad > 0 else 0
+    if nx or na:
+        k = np.arange(-nx, nx + 1) * search_xy_step_m
+        a = np.arange(-na, na + 1) * search_yaw_step_rad
+        g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+        g = g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
+        s = scan_log_likelihood(p0 + g, points_body, field, grid, floor)
+        s = s - 0.5 * (w_xy * (g[:, 0] ** 2 + g[:, 1] ** 2) + w_yaw * g[:, 2] ** 2)
+        start = p0 + g[int(np.argmax(s))]
+    p, bx, by, f = _checked(start[None], points_body, field, grid)
+    x, y, yaw, _ = _climb(p[0, 0], p[0, 1], p[0, 2], bx, by, f, grid.x_min_m, grid.y_min_m, 1.0 / grid.resolution_m,
+                          float(floor), float(xy_step_m), float(yaw_step_rad), int(n_halvings), int(max_iters),
+                          float(p0[0]), float(p0[1]), float(p0[2]), float(w_xy), float(w_yaw))
+    out = np.array([x, y, yaw])
+    return out, float(scan_log_likelihood(out[None], points_body, field, grid, floor)[0])
 
 
 def local_field(

@@ -54,7 +54,11 @@ from .mapping import LOG4, LogOddsMap
 from .motion import noise_vector, predict_additive, predict_se2
 from .resample import RESAMPLERS
 from .robot import Robot, ThorHead
+from .graphmap import GraphMapper, GraphRecord
+from .loopclosure import compose_at_scans
+from .posegraph import ROBUST_KERNELS
 from .scanmatch import field_floor, local_field, match_scan, refine_poses
+from .timeoffset import estimate_time_offset, shift_odometry
 
 F64 = NDArray[np.float64]
 
@@ -135,6 +139,51 @@ class SlamConfig:
         The exhaustive window of :func:`~pfslam.scanmatch.match_scan` (half-widths and steps; 0: none).
     match_xy_step_m, match_yaw_step_rad, match_halvings, match_max_iters
         The hill climb (:func:`~pfslam.scanmatch.refine_poses`).
+    match_cleared_logodds : float or None
+        ``match_map="hits"`` only: a cell hit at least once counts for the field only while its log-odds
+        stays above this value, so that what free space has cleared again and again (people walking by)
+        leaves the field. ``None``: every cell ever hit counts (the default).
+    prior_xy_m, prior_yaw_rad : float or None
+        A motion prior in the matcher (``proposal="scanmatch"``, the heaviest particle's match): standard
+        deviations (m, rad) of the correction away from the odometry prediction, penalised as
+        ``−½ (|Δt|² / prior_xy_m² + Δyaw² / prior_yaw_rad²)`` in the search and the climb
+        (:func:`~pfslam.scanmatch.match_scan`). ``None``: no prior (the default).
+    odom_time_offset_s : float or "auto" or None
+        Read each scan's odometry at its stamp plus this offset (seconds; :func:`~pfslam.timeoffset.shift_odometry`).
+        ``"auto"``: estimate it first (:func:`~pfslam.timeoffset.estimate_time_offset`, offsets −0.3 … 0.3 s
+        in 0.01 s steps) from a run of this configuration without the offset and without loop closure on
+        the first ``odom_time_offset_scans`` scans; the run then starts over with it
+        (``SlamResult.odom_time_offset_s``). ``None``: the log's odometry as it is (the default).
+    loop_closure : bool
+        Keep a pose graph of the update poses (nodes) and close loops (needs ``proposal="scanmatch"``,
+        one particle and ``match_map="hits"``). Each update adds a node and an odometry edge: the
+        matcher's motion since the previous node, with standard deviations ``loop_odom_sigma_xy_m`` /
+        ``loop_odom_sigma_yaw_rad`` plus ``loop_odom_sigma_per_motion`` times the motion. Every
+        ``loop_submap_nodes`` nodes close a submap (their end points in the frame of their middle
+        node). Every ``loop_every``-th node's scan (at most ``loop_points`` end points) is matched
+        against up to ``loop_max_candidates`` old submaps (last node at least ``loop_min_gap_nodes``
+        before it, anchor within ``loop_max_dist_m``) by :func:`~pfslam.loopclosure.match_submap`
+        (window ``±loop_window_xy_m``, ``±loop_window_yaw_rad`` in steps of ``loop_yaw_step_rad``, blocks of
+        ``loop_block`` cells; field ``loop_sigma_m``, ``loop_field_max_m``); a normalised score of at
+        least ``loop_min_score`` adds a loop edge (standard deviations ``loop_edge_sigma_xy_m``,
+        ``loop_edge_sigma_yaw_rad``; with ``loop_anisotropic``, the translation information is shaped by the
+        curvature of the match score, :func:`~pfslam.loopclosure.anisotropic_information`, so that a
+        corridor's length is barely constrained; robust kernel ``loop_kernel`` of scale
+        ``loop_kernel_scale``). With ``loop_consistency``, a closure is only accepted when the correction it
+        asks agrees (within ``loop_consistency_xy_m``, ``loop_consistency_yaw_rad``) with the current
+        estimate or with that of another closure of a node less than ``loop_consistency_nodes`` back
+        (:func:`~pfslam.loopclosure.corrections_agree`); others wait for such a partner. Before that,
+        with ``loop_gate_sigmas`` set, a closure whose correction exceeds ``loop_gate_sigmas`` times the
+        standard deviation that the graph allows between the two nodes (:func:`~pfslam.posegraph.path_variance`
+        of the edges' variances), plus those tolerances, is rejected as implausible. The graph
+        is optimised (:func:`~pfslam.posegraph.optimize`, at most ``loop_graph_iters`` iterations) when a
+        new loop edge disagrees with the current poses by more than ``loop_trigger_mahalanobis``, at most
+        once every ``loop_optimize_every`` nodes, and once at the end; loop edges left with a
+        Mahalanobis error above ``loop_prune_mahalanobis`` are dropped and the graph optimised again.
+        After each optimisation the hit counts the matcher reads are rebuilt from the corrected nodes,
+        and the current pose follows its node. The result's ``pose`` at every scan is its node's
+        corrected pose composed with the odometry since that node; the log-odds map (and every snapshot)
+        is built from the corrected nodes. ``False``: off (the default).
     """
 
     particles: int = 2000
@@ -178,6 +227,42 @@ class SlamConfig:
     match_yaw_step_rad: float = 0.02
     match_halvings: int = 4
     match_max_iters: int = 40
+    match_cleared_logodds: float | None = None
+    prior_xy_m: float | None = None
+    prior_yaw_rad: float | None = None
+    odom_time_offset_s: float | str | None = None
+    odom_time_offset_scans: int = 600
+    loop_closure: bool = False
+    loop_odom_sigma_xy_m: float = 0.02
+    loop_odom_sigma_yaw_rad: float = 0.005
+    loop_odom_sigma_per_motion: float = 0.05
+    loop_submap_nodes: int = 20
+    loop_every: int = 3
+    loop_points: int = 120
+    loop_max_candidates: int = 3
+    loop_min_gap_nodes: int = 40
+    loop_max_dist_m: float = 6.0
+    loop_window_xy_m: float = 1.5
+    loop_window_yaw_rad: float = 0.3
+    loop_yaw_step_rad: float = 0.01
+    loop_block: int = 4
+    loop_sigma_m: float = 0.05
+    loop_field_max_m: float = 0.3
+    loop_min_score: float = 0.7
+    loop_edge_sigma_xy_m: float = 0.05
+    loop_edge_sigma_yaw_rad: float = 0.01
+    loop_anisotropic: bool = True
+    loop_gate_sigmas: float | None = 3.0
+    loop_consistency: bool = True
+    loop_consistency_nodes: int = 30
+    loop_consistency_xy_m: float = 0.1
+    loop_consistency_yaw_rad: float = 0.02
+    loop_kernel: str = "huber"
+    loop_kernel_scale: float = 3.0
+    loop_trigger_mahalanobis: float = 3.0
+    loop_optimize_every: int = 10
+    loop_prune_mahalanobis: float = 15.0
+    loop_graph_iters: int = 10
 
     @property
     def gated(self) -> bool:
@@ -228,6 +313,38 @@ class SlamConfig:
         for name in ("match_search_xy_m", "match_search_yaw_rad", "match_halvings", "match_max_iters"):
             if not (getattr(self, name) >= 0):
                 raise ValueError(f"SlamConfig.{name} must be non-negative, got {getattr(self, name)}")
+        for name in ("prior_xy_m", "prior_yaw_rad"):
+            v = getattr(self, name)
+            if v is not None and not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"SlamConfig.{name} must be positive and finite or None, got {v}")
+        if self.odom_time_offset_s is not None and self.odom_time_offset_s != "auto":
+            if isinstance(self.odom_time_offset_s, str) or not math.isfinite(self.odom_time_offset_s):
+                raise ValueError(f"SlamConfig.odom_time_offset_s must be a finite number, 'auto' or None, got {self.odom_time_offset_s!r}")
+        if self.odom_time_offset_scans < 10:
+            raise ValueError(f"SlamConfig.odom_time_offset_scans must be at least 10, got {self.odom_time_offset_scans}")
+        if self.loop_closure:
+            if self.proposal != "scanmatch" or self.particles != 1 or self.match_map != "hits":
+                raise ValueError("SlamConfig.loop_closure needs proposal='scanmatch', particles=1 and match_map='hits'")
+            if self.match_cleared_logodds is not None:
+                raise ValueError("SlamConfig.loop_closure does not keep the log-odds map that match_cleared_logodds reads")
+        for name in ("loop_odom_sigma_xy_m", "loop_odom_sigma_yaw_rad", "loop_window_yaw_rad", "loop_yaw_step_rad",
+                     "loop_sigma_m", "loop_field_max_m", "loop_edge_sigma_xy_m", "loop_edge_sigma_yaw_rad",
+                     "loop_kernel_scale", "loop_max_dist_m", "loop_window_xy_m", "loop_prune_mahalanobis",
+                     "loop_consistency_xy_m", "loop_consistency_yaw_rad"):
+            if not (getattr(self, name) > 0):
+                raise ValueError(f"SlamConfig.{name} must be positive, got {getattr(self, name)}")
+        for name in ("loop_submap_nodes", "loop_every", "loop_points", "loop_max_candidates", "loop_block",
+                     "loop_optimize_every", "loop_graph_iters", "loop_consistency_nodes"):
+            if not (getattr(self, name) >= 1):
+                raise ValueError(f"SlamConfig.{name} must be at least 1, got {getattr(self, name)}")
+        if not (self.loop_min_gap_nodes >= 0 and self.loop_odom_sigma_per_motion >= 0 and self.loop_trigger_mahalanobis >= 0):
+            raise ValueError("SlamConfig.loop_min_gap_nodes, loop_odom_sigma_per_motion and loop_trigger_mahalanobis must be >= 0")
+        if self.loop_gate_sigmas is not None and not (self.loop_gate_sigmas > 0):
+            raise ValueError(f"SlamConfig.loop_gate_sigmas must be positive or None, got {self.loop_gate_sigmas}")
+        if not (0.0 <= self.loop_min_score <= 1.0):
+            raise ValueError(f"SlamConfig.loop_min_score must be in [0, 1], got {self.loop_min_score}")
+        if self.loop_kernel not in ROBUST_KERNELS:
+            raise ValueError(f"SlamConfig.loop_kernel must be one of {ROBUST_KERNELS}, got {self.loop_kernel!r}")
 
     def with_(self, **changes: object) -> SlamConfig:
         """A copy with some fields changed (``dataclasses.replace``)."""
@@ -298,6 +415,10 @@ class SlamResult:
     snapshots : list of (int, ndarray, GridSpec)
         ``(scan index, log-odds copy, grid)`` after each requested scan.
     config : SlamConfig
+    graph : GraphRecord or None
+        The pose graph (``loop_closure=True``), else ``None``.
+    odom_time_offset_s : float
+        The odometry time offset used (``SlamConfig.odom_time_offset_s``; 0 when off).
     """
 
     pose: F64
@@ -314,6 +435,8 @@ class SlamResult:
     timings: dict[str, float]
     snapshots: list[tuple[int, NDArray[np.float32], GridSpec]] = field(default_factory=list)
     config: SlamConfig = field(default_factory=SlamConfig)
+    graph: GraphRecord | None = None
+    odom_time_offset_s: float = 0.0
 
     @property
     def occupied(self) -> NDArray[np.bool_]:
@@ -496,16 +619,55 @@ def _match(
 ) -> tuple[F64, F64]:
     """The improved proposal: ``(moved poses (N, 3), scan log-likelihood (N,))`` (see ``SlamConfig.proposal``)."""
     occ = grid_map.occupied.view(bool) if hit_counts is None else hit_counts.counts >= 1
+    if hit_counts is not None and cfg.match_cleared_logodds is not None:
+        occ = occ & (grid_map.logodds > np.float32(cfg.match_cleared_logodds))
     best = int(np.argmax(log_w))
     field_, win = local_field(occ, grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0,
                               cfg.match_sigma_m, cfg.match_max_dist_m)
     climb = (cfg.match_xy_step_m, cfg.match_yaw_step_rad, cfg.match_halvings, cfg.match_max_iters)
     p, ll = match_scan(poses[best], pts, field_, win, floor, cfg.match_search_xy_m, cfg.match_search_yaw_rad,
-                       cfg.match_search_xy_step_m, cfg.match_search_yaw_step_rad, *climb)
+                       cfg.match_search_xy_step_m, cfg.match_search_yaw_step_rad, *climb,
+                       prior_xy_m=cfg.prior_xy_m, prior_yaw_rad=cfg.prior_yaw_rad)
     if len(poses) == 1:
         return p[None], np.array([ll])
     out, lls = refine_poses(poses + (p - poses[best]), pts, field_, win, floor, *climb)
     return out, lls
+
+
+def _estimate_time_offset(log: ScanLog, cfg: SlamConfig) -> float:
+    """``SlamConfig.odom_time_offset_s = "auto"``: the offset that best explains a first run's headings."""
+    prefix = log.slice(0, min(len(log), cfg.odom_time_offset_scans))
+    first = run(prefix, cfg.with_(odom_time_offset_s=None, loop_closure=False))
+    scans = np.r_[0, first.update_scans]
+    if len(scans) < 10:
+        return 0.0
+    candidates = np.round(np.arange(-30, 31) * 0.01, 2)
+    offset, _ = estimate_time_offset(prefix.stamps_s, prefix.odom_pose, scans, first.pose[scans, 2], candidates)
+    return offset
+
+
+def _hits_from_graph(graph: GraphMapper, grid_map: LogOddsMap) -> HitCounts:
+    """The hit counts of every node's end points at the nodes' current poses (the map grown to hold them)."""
+    world = graph.world_hits()
+    if len(world):
+        grid_map.ensure_contains(world)
+    counts = HitCounts(grid_map.spec)
+    counts.add(world)
+    return counts
+
+
+def _logodds_from_graph(graph: GraphMapper, cfg: SlamConfig) -> LogOddsMap:
+    """A log-odds map of every node's scan at the nodes' current poses (as the loop would have built it)."""
+    grid_map = LogOddsMap(
+        GridSpec.centred(cfg.resolution_m, cfg.map_half_width_m), step=cfg.logodds_step, logodds_min=cfg.logodds_min,
+        logodds_max=cfg.logodds_max, occupied_threshold=cfg.occupied_threshold, chunk_m=cfg.map_chunk_m,
+        margin_m=cfg.map_margin_m, free_step=cfg.logodds_free_step, sticky=cfg.logodds_sticky,
+    )  # fmt: skip
+    for i in range(graph.n):
+        sp, pose = graph.extra[i], graph.poses[i]
+        if len(sp.vertices_xy_m):
+            grid_map.update(_to_world(pose, sp.origin_xy_m), _to_world(pose, sp.vertices_xy_m), _to_world(pose, sp.hits_xy_m))
+    return grid_map
 
 
 def run(
@@ -532,6 +694,13 @@ def run(
     SlamResult
     """
     cfg = SlamConfig() if config is None else config
+    time_offset = 0.0
+    t_offset0 = time.perf_counter()
+    if cfg.odom_time_offset_s is not None:
+        time_offset = _estimate_time_offset(log, cfg) if cfg.odom_time_offset_s == "auto" else float(cfg.odom_time_offset_s)
+        if time_offset != 0.0:
+            log = replace(log, odom_pose=shift_odometry(log.stamps_s, log.odom_pose, time_offset))
+    t_offset = time.perf_counter() - t_offset0
     k_scans = len(log)
     if not np.isfinite(log.ranges_m).any():
         raise ValueError(f"{log.name}: every range of every scan is NaN or infinite; nothing to map")
@@ -561,6 +730,12 @@ def run(
     if gated:
         increments = log.odom_increment_body()
     floor = field_floor(cfg.match_sigma_m, cfg.match_max_dist_m)
+    loop = cfg.loop_closure
+    graph = GraphMapper(cfg, k_scans) if loop else None
+    inc_body = log.odom_increment_body() if loop else None
+    scan_node = np.zeros(k_scans, dtype=np.int64)  # loop closure: the node each scan follows...
+    scan_offset = np.zeros((k_scans, 3))  # ...and the odometry since it, in the node's body frame
+    offset = np.zeros(3)
 
     def points(k: int) -> ScanPoints:
         return _classify(
@@ -580,7 +755,9 @@ def run(
         sticky=cfg.logodds_sticky,
     )
     t = dict(predict_s=0.0, update_s=0.0, map_s=0.0, resample_s=0.0, scan_s=0.0)
-    t_start = time.perf_counter()
+    if cfg.odom_time_offset_s is not None:
+        t["offset_s"] = t_offset
+    t_start = time.perf_counter() - t_offset
 
     poses = np.zeros((n, 3))
     log_w = np.full(n, -math.log(n))
@@ -601,6 +778,8 @@ def run(
     hit_counts = HitCounts(grid_map.spec) if scanmatch and cfg.match_map == "hits" else None
     if hit_counts is not None:
         hit_counts.add(sp.hits_xy_m)
+    if graph is not None:
+        graph.add_node(0, np.zeros(3), sp.hits_xy_m, sp)
     moved = np.zeros(3)  # gated: body-frame motion since the last update
     if 0 in snaps_wanted:
         snapshots.append((0, grid_map.logodds.copy(), grid_map.spec))
@@ -630,6 +809,8 @@ def run(
                 else:
                     poses = predict_se2(poses, increments[k], noise, rng, per_motion)
                 due = (k + 1) % cfg.downsample == 0
+            if inc_body is not None:
+                offset = se2_compose(offset, inc_body[k])
             t1 = time.perf_counter()
             t["predict_s"] += t1 - t0
             if due:
@@ -656,12 +837,25 @@ def run(
                     track.append(est)
                     t3 = time.perf_counter()
                     t["update_s"] += t3 - t2
-                    grid_map.update(_to_world(est, sp.origin_xy_m), _to_world(est, sp.vertices_xy_m), _to_world(est, sp.hits_xy_m))
+                    if graph is None:
+                        grid_map.update(_to_world(est, sp.origin_xy_m), _to_world(est, sp.vertices_xy_m), _to_world(est, sp.hits_xy_m))
+                    else:  # the log-odds map is built from the corrected nodes at the end; only grow it here
+                        grid_map.ensure_contains(np.concatenate([_to_world(est, sp.origin_xy_m)[None], _to_world(est, sp.vertices_xy_m)]))
                     if hit_counts is not None:
                         hit_counts.follow(grid_map.spec)
                         hit_counts.add(_to_world(est, sp.hits_xy_m))
                     t4 = time.perf_counter()
                     t["map_s"] += t4 - t3
+                    if graph is not None and hit_counts is not None:
+                        m = graph.add_node(k, est, sp.hits_xy_m, sp)
+                        offset = np.zeros(3)
+                        if graph.close_loops() and graph.optimise():
+                            hit_counts = _hits_from_graph(graph, grid_map)
+                            poses = graph.poses[m][None].copy()
+                            est = poses[0].copy()
+                            track[-1] = est
+                        t4 = time.perf_counter()
+                        t["loop_s"] = t.get("loop_s", 0.0) + t4 - t3
                     w = weights_from_log(log_w)
                     neff = float(1.0 / np.dot(w, w))
                     do_resample = neff < cfg.resample_threshold * n
@@ -679,13 +873,29 @@ def run(
                     u_corr.append(float(np.max(corr)))
                     u_res.append(do_resample)
             pose_out[k] = estimate(poses, log_w)
+            if graph is not None:
+                scan_node[k] = graph.n - 1
+                scan_offset[k] = offset
             if k in snaps_wanted:
-                snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
+                if graph is None:
+                    snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
+                else:
+                    snap = _logodds_from_graph(graph, cfg)
+                    snapshots.append((k, snap.logodds, snap.spec))
             if bar is not None:
                 bar.update(1)
     finally:
         if bar is not None:
             bar.close()
+    record = None
+    if graph is not None:
+        t0 = time.perf_counter()
+        if graph.n and any(graph.edge_robust):
+            graph.optimise()
+        pose_out = compose_at_scans(graph.poses[: graph.n], scan_node, scan_offset)
+        grid_map = _logodds_from_graph(graph, cfg)
+        record = graph.record()
+        t["loop_s"] = t.get("loop_s", 0.0) + time.perf_counter() - t0
     t["wall_s"] = time.perf_counter() - t_start
     return SlamResult(
         pose=pose_out,
@@ -702,4 +912,6 @@ def run(
         timings=t,
         snapshots=snapshots,
         config=cfg,
+        graph=record,
+        odom_time_offset_s=time_offset,
     )
