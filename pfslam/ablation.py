@@ -167,3 +167,115 @@ def score_relations(log: ScanLog, relations: Relations, config: SlamConfig) -> d
     out: dict[str, Any] = dict(relation_errors(result.stamps_s, result.pose, relations).summary())
     out.update(wall_s=wall, cpu_s=cpu, result=result)
     return out
+
+
+# --- the benchmark's ablation table (issue 4) -----------------------------------------------------
+
+#: Options tried for the Freiburg logs that the ``"benchmark"`` profile does not use, each with the
+#: values it was measured with (switched on alone from the profile by :func:`benchmark_variants`).
+BENCHMARK_TRIED: dict[str, dict[str, Any]] = {
+    "motion prior (σ 5 cm, 0.02 rad)": {"prior_xy_m": 0.05, "prior_yaw_rad": 0.02},
+    "loop closure": {"loop_closure": True, "match_cleared_logodds": None},
+    "denser updates (0.1 m, 0.05 rad)": {"update_travel_m": 0.1, "update_turn_rad": 0.05},
+}
+
+
+def benchmark_variants(target: SlamConfig, base: SlamConfig, tried: dict[str, dict[str, Any]] | None = None) -> dict[str, SlamConfig]:
+    """The configurations of the benchmark's ablation table, by name.
+
+    ``"profile"`` (``target``), ``"base"``, each group in which ``target`` differs from ``base`` switched
+    off alone (``"without <group>"``), and each option of ``tried`` (default :data:`BENCHMARK_TRIED`)
+    switched on alone (``"with <name>"``; combinations the configuration refuses are left out).
+
+    >>> from pfslam.slam import SlamConfig
+    >>> a = SlamConfig(proposal="scanmatch", match_map="hits", particles=1)
+    >>> list(benchmark_variants(a.with_(odom_time_offset_s="auto"), a, {"prior": {"prior_xy_m": 0.1}}))
+    ['profile', 'base', 'without odom', 'with prior']
+    """
+    out: dict[str, Any] = {"profile": target, "base": base}
+    for g in ablations(base, target):
+        out[f"without {g.name}"] = switched_off(target, g)
+    for name, change in (BENCHMARK_TRIED if tried is None else tried).items():
+        try:
+            out[f"with {name}"] = dataclasses.replace(target, **change)
+        except ValueError:
+            continue
+    return out
+
+
+def benchmark_table(
+    variants: dict[str, SlamConfig], logs: Iterable[str], data_dir: str | None = None, progress: bool = False
+) -> list[dict[str, Any]]:
+    """Score every configuration on every Freiburg log (relation errors, wall time, real-time factor).
+
+    Returns
+    -------
+    list of dict
+        One row per (variant, log): ``variant``, ``log``, the relation summary keys, ``wall_s``,
+        ``realtime_factor``, ``odom_time_offset_s`` and, with loop closure, ``loop_edges``.
+    """
+    from .benchmark import _freiburg_paths, load_log
+    from .metrics import read_relations
+
+    rows: list[dict[str, Any]] = []
+    for log_name in logs:
+        log_path, rel_path = _freiburg_paths(log_name, data_dir)
+        log = load_log(log_path)
+        rel = read_relations(rel_path)
+        for name, cfg in variants.items():
+            r = score_relations(log, rel, cfg)
+            res = r.pop("result")
+            row = {"variant": name, "log": log_name, **r, "realtime_factor": log.duration_s / r["wall_s"],
+                   "odom_time_offset_s": res.odom_time_offset_s}
+            if res.graph is not None:
+                row["loop_edges"] = int(len(res.graph.loop_edges))
+            rows.append(row)
+            if progress:
+                import sys
+
+                print(format_row(row), file=sys.stderr, flush=True)
+    return rows
+
+
+def format_row(row: dict[str, Any]) -> str:
+    """One Markdown table row: variant, log, translation and rotation mean ± std, relations, speed.
+
+    >>> format_row({"variant": "profile", "log": "intel", "relations_trans_mean_m": 0.04123, "relations_trans_std_m": 0.05,
+    ...             "relations_rot_mean_deg": 0.8512, "relations_rot_std_deg": 1.2, "relations_used": 2984, "wall_s": 40.0,
+    ...             "realtime_factor": 67.3})
+    '| profile | intel | 0.0412 ± 0.0500 | 0.85 ± 1.20 | 2984 | 40.0 | 67× |'
+    """
+    return (f"| {row['variant']} | {row['log']} | {row['relations_trans_mean_m']:.4f} ± {row['relations_trans_std_m']:.4f} | "
+            f"{row['relations_rot_mean_deg']:.2f} ± {row['relations_rot_std_deg']:.2f} | {row['relations_used']} | "
+            f"{row['wall_s']:.1f} | {row['realtime_factor']:.0f}× |")
+
+
+TABLE_HEADER = ("| configuration | log | translation (m) | rotation (°) | relations | wall (s) | real time |\n"
+                "|---|---|---|---|---|---|---|")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pfslam.ablation``: the benchmark's ablation table (Markdown) on the Freiburg logs."""
+    import argparse
+
+    from .benchmark import FREIBURG_LOGS
+    from .slam import PROFILES
+
+    p = argparse.ArgumentParser(prog="python -m pfslam.ablation", description=main.__doc__)
+    p.add_argument("--logs", nargs="+", default=list(FREIBURG_LOGS), choices=list(FREIBURG_LOGS))
+    p.add_argument("--profile", default="benchmark", help="the configuration ablated (a PROFILES name)")
+    p.add_argument("--base", default="gmapping-like", help="what its improvements are switched off to (a PROFILES name)")
+    p.add_argument("--only", nargs="*", default=None, help="variant names to run (default: all)")
+    p.add_argument("--data-dir", default=None)
+    args = p.parse_args(argv)
+    variants = benchmark_variants(PROFILES[args.profile], PROFILES[args.base])
+    if args.only:
+        variants = {k: v for k, v in variants.items() if k in args.only}
+    print(TABLE_HEADER, flush=True)
+    for row in benchmark_table(variants, args.logs, args.data_dir):
+        print(format_row(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -8,6 +8,10 @@ gives for a metric implementation: Intel 7.38 ± 14.35 m, FR079 6.50 ± 13.66 m,
 From the command line (``PFSLAM_DATA_DIR`` set)::
 
     python -m pfslam.benchmark --profile study --logs intel fr079 mit-csail [--max-scans 2000] [--particles 30]
+    python -m pfslam.benchmark --profile benchmark --map mit-killian --out /tmp/killian   # map only
+
+MIT Killian (:data:`MAP_ONLY_LOGS`) has synthetic stamps, so it is mapped, not scored: :func:`map_log`
+runs it and writes ``map.png`` (the map with the track) and ``map.json`` (scans, wall time, map size).
 """
 
 from __future__ import annotations
@@ -30,15 +34,22 @@ FREIBURG_LOGS: dict[str, tuple[str, str]] = {
     "mit-csail": ("mit-csail.orig.bag", "mit-csail.relations"),
 }
 
+#: Logs that are mapped only (their stamps are synthetic): name -> (log file, reader options).
+#: MIT Killian writes "no return" as about 51.1 m (its stored ``range_max`` is 80 m).
+MAP_ONLY_LOGS: dict[str, tuple[str, dict[str, Any]]] = {
+    "mit-killian": ("mit-killian.clf2bag.bag", {"range_max_m": 51.0}),
+}
+
 #: Translational targets of issue 4 (metres): GMapping as measured on these logs (FR079: published).
 TARGETS_M: dict[str, float] = {"intel": 0.057, "mit-csail": 0.054, "fr079": 0.061}
 
 
-def load_log(path: str | os.PathLike[str], angle_convention: str | None = None) -> ScanLog:
+def load_log(path: str | os.PathLike[str], angle_convention: str | None = None, range_max_m: float | None = None) -> ScanLog:
     """A ``.clf`` or ``.bag`` log by its suffix.
 
     ``angle_convention`` (``"bag"`` / ``"degree"``) is passed to the reader; ``None`` keeps each reader's
-    default (the bag's stored angles; the ``"bag"`` convention for CARMEN FLASER lines).
+    default (the bag's stored angles; the ``"bag"`` convention for CARMEN FLASER lines). ``range_max_m``
+    (bags only) overrides the stored range maximum.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -49,7 +60,7 @@ def load_log(path: str | os.PathLike[str], angle_convention: str | None = None) 
     if suffix == ".bag":
         from .logs.rosbag import read_bag
 
-        return read_bag(path, angle_convention=angle_convention)
+        return read_bag(path, angle_convention=angle_convention, range_max_m=range_max_m)
     raise ValueError(f"{path}: unknown log type {suffix!r}; expected .clf or .bag")
 
 
@@ -121,6 +132,54 @@ def score_log(
     return out
 
 
+def map_log(
+    log_path: str | os.PathLike[str],
+    config: Any,
+    out_dir: str | os.PathLike[str],
+    range_max_m: float | None = None,
+    max_scans: int | None = None,
+) -> dict[str, Any]:
+    """Map a log without scoring it: run :func:`pfslam.slam.run`, write ``map.png`` and ``map.json``.
+
+    Returns
+    -------
+    dict
+        ``log``, ``scans``, ``updates``, ``wall_s`` (the run alone), ``map_cells`` (rows, cols),
+        ``map_extent_m`` (x_min, x_max, y_min, y_max), ``path_m`` (length of the track), and with loop
+        closure ``loop_edges``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .plotting import plot_slam_map
+    from .slam import run
+
+    log = load_log(log_path, range_max_m=range_max_m)
+    if max_scans is not None:
+        log = log.slice(0, max_scans)
+    t0 = time.perf_counter()
+    result = run(log, config)
+    wall = time.perf_counter() - t0
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fig = plot_slam_map(result.logodds, result.grid, track=result.pose, title=f"{log.name}: {len(log)} scans")
+    fig.set_size_inches(12, 12)
+    fig.savefig(out / "map.png", dpi=150)
+    plt.close(fig)
+    row: dict[str, Any] = {
+        "log": log.name, "scans": len(log), "updates": int(len(result.update_scans)), "wall_s": wall,
+        "map_cells": list(result.grid.shape), "map_extent_m": [round(v, 2) for v in result.grid.extent],
+        "path_m": float(np.sum(np.hypot(*np.diff(result.pose[:, :2], axis=0).T))),
+    }
+    if result.graph is not None:
+        row["loop_edges"] = int(len(result.graph.loop_edges))
+    (out / "map.json").write_text(json.dumps(row, indent=1) + "\n")
+    return row
+
+
 def _freiburg_paths(name: str, data_dir: str | None) -> tuple[Path, Path]:
     from .data import data_dir as find_data_dir
 
@@ -140,7 +199,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--max-scans", type=int, default=None)
     p.add_argument("--angle-convention", choices=["bag", "degree"], default=None)
     p.add_argument("--data-dir", default=None)
+    p.add_argument("--map", choices=list(MAP_ONLY_LOGS), default=None,
+                   help="map a log that cannot be scored (writes map.png and map.json under --out)")
+    p.add_argument("--out", default="benchmark-map", help="output folder of --map")
     args = p.parse_args(argv)
+    if args.map is not None:
+        from .data import data_dir as find_data_dir
+        from .slam import PROFILES
+
+        root = find_data_dir(args.data_dir)
+        if root is None:
+            raise SystemExit("set PFSLAM_DATA_DIR (or pass --data-dir) to the folder holding freiburg/")
+        log_file, options = MAP_ONLY_LOGS[args.map]
+        cfg = PROFILES[args.profile or "benchmark"]
+        print(json.dumps(map_log(root / "freiburg" / log_file, cfg, args.out, max_scans=args.max_scans, **options)), flush=True)
+        return 0
     for name in args.logs:
         log_path, rel_path = _freiburg_paths(name, args.data_dir)
         if args.profile is None:

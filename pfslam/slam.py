@@ -55,6 +55,7 @@ from .motion import noise_vector, predict_additive, predict_se2
 from .resample import RESAMPLERS
 from .robot import Robot, ThorHead
 from .graphmap import GraphMapper, GraphRecord
+from .hitmiss import HitMissCounts
 from .loopclosure import compose_at_scans
 from .posegraph import ROBUST_KERNELS
 from .scanmatch import field_floor, local_field, match_scan, refine_poses
@@ -143,6 +144,11 @@ class SlamConfig:
         ``match_map="hits"`` only: a cell hit at least once counts for the field only while its log-odds
         stays above this value, so that what free space has cleared again and again (people walking by)
         leaves the field. ``None``: every cell ever hit counts (the default).
+    match_min_hit_ratio : float or None
+        ``match_map="hits"`` only: count misses too (the beams traced cell by cell,
+        :class:`~pfslam.hitmiss.HitMissCounts`), and let a cell hit at least once count for the field
+        only while it was hit in at least this fraction of the scans that observed it (hit or crossed).
+        ``None``: off (the default).
     prior_xy_m, prior_yaw_rad : float or None
         A motion prior in the matcher (``proposal="scanmatch"``, the heaviest particle's match): standard
         deviations (m, rad) of the correction away from the odometry prediction, penalised as
@@ -228,6 +234,7 @@ class SlamConfig:
     match_halvings: int = 4
     match_max_iters: int = 40
     match_cleared_logodds: float | None = None
+    match_min_hit_ratio: float | None = None
     prior_xy_m: float | None = None
     prior_yaw_rad: float | None = None
     odom_time_offset_s: float | str | None = None
@@ -325,8 +332,10 @@ class SlamConfig:
         if self.loop_closure:
             if self.proposal != "scanmatch" or self.particles != 1 or self.match_map != "hits":
                 raise ValueError("SlamConfig.loop_closure needs proposal='scanmatch', particles=1 and match_map='hits'")
-            if self.match_cleared_logodds is not None:
-                raise ValueError("SlamConfig.loop_closure does not keep the log-odds map that match_cleared_logodds reads")
+            if self.match_cleared_logodds is not None or self.match_min_hit_ratio is not None:
+                raise ValueError("SlamConfig.loop_closure: match_cleared_logodds and match_min_hit_ratio are not supported with it")
+        if self.match_min_hit_ratio is not None and not (0.0 < self.match_min_hit_ratio <= 1.0):
+            raise ValueError(f"SlamConfig.match_min_hit_ratio must be in (0, 1] or None, got {self.match_min_hit_ratio}")
         for name in ("loop_odom_sigma_xy_m", "loop_odom_sigma_yaw_rad", "loop_window_yaw_rad", "loop_yaw_step_rad",
                      "loop_sigma_m", "loop_field_max_m", "loop_edge_sigma_xy_m", "loop_edge_sigma_yaw_rad",
                      "loop_kernel_scale", "loop_max_dist_m", "loop_window_xy_m", "loop_prune_mahalanobis",
@@ -615,12 +624,15 @@ class HitCounts:
 
 
 def _match(
-    poses: F64, log_w: F64, pts: F64, grid_map: LogOddsMap, hit_counts: HitCounts | None, cfg: SlamConfig, floor: float
+    poses: F64, log_w: F64, pts: F64, grid_map: LogOddsMap, hit_counts: HitCounts | None, cfg: SlamConfig, floor: float,
+    hit_miss: HitMissCounts | None = None,
 ) -> tuple[F64, F64]:
     """The improved proposal: ``(moved poses (N, 3), scan log-likelihood (N,))`` (see ``SlamConfig.proposal``)."""
     occ = grid_map.occupied.view(bool) if hit_counts is None else hit_counts.counts >= 1
     if hit_counts is not None and cfg.match_cleared_logodds is not None:
         occ = occ & (grid_map.logodds > np.float32(cfg.match_cleared_logodds))
+    if hit_miss is not None and cfg.match_min_hit_ratio is not None:
+        occ = hit_miss.occupied(cfg.match_min_hit_ratio)
     best = int(np.argmax(log_w))
     field_, win = local_field(occ, grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0,
                               cfg.match_sigma_m, cfg.match_max_dist_m)
@@ -778,6 +790,9 @@ def run(
     hit_counts = HitCounts(grid_map.spec) if scanmatch and cfg.match_map == "hits" else None
     if hit_counts is not None:
         hit_counts.add(sp.hits_xy_m)
+    hit_miss = HitMissCounts(grid_map.spec) if hit_counts is not None and cfg.match_min_hit_ratio is not None else None
+    if hit_miss is not None:
+        hit_miss.add_scan(sp.origin_xy_m, sp.vertices_xy_m, sp.hits_xy_m)
     if graph is not None:
         graph.add_node(0, np.zeros(3), sp.hits_xy_m, sp)
     moved = np.zeros(3)  # gated: body-frame motion since the last update
@@ -822,7 +837,7 @@ def run(
                 else:
                     pts = sp.hits_xy_m[:: cfg.beam_stride]
                     if scanmatch:
-                        poses, ll = _match(poses, log_w, pts, grid_map, hit_counts, cfg, floor)
+                        poses, ll = _match(poses, log_w, pts, grid_map, hit_counts, cfg, floor, hit_miss)
                         log_w = normalise_log_weights(log_w + ll / cfg.temperature)
                         corr: NDArray[np.floating] | NDArray[np.integer] = ll
                     elif offsets is None:
@@ -844,6 +859,10 @@ def run(
                     if hit_counts is not None:
                         hit_counts.follow(grid_map.spec)
                         hit_counts.add(_to_world(est, sp.hits_xy_m))
+                    if hit_miss is not None:
+                        hit_miss.follow(grid_map.spec)
+                        hit_miss.add_scan(_to_world(est, sp.origin_xy_m), _to_world(est, sp.vertices_xy_m),
+                                          _to_world(est, sp.hits_xy_m))
                     t4 = time.perf_counter()
                     t["map_s"] += t4 - t3
                     if graph is not None and hit_counts is not None:
