@@ -175,7 +175,7 @@ def score_relations(log: ScanLog, relations: Relations, config: SlamConfig) -> d
 #: values it was measured with (switched on alone from the profile by :func:`benchmark_variants`).
 BENCHMARK_TRIED: dict[str, dict[str, Any]] = {
     "motion prior (σ 5 cm, 0.02 rad)": {"prior_xy_m": 0.05, "prior_yaw_rad": 0.02},
-    "loop closure": {"loop_closure": True, "match_cleared_logodds": None},
+    "loop closure": {"loop_closure": True, "match_min_hit_ratio": None},
     "denser updates (0.1 m, 0.05 rad)": {"update_travel_m": 0.1, "update_turn_rad": 0.05},
 }
 
@@ -264,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m pfslam.ablation", description=main.__doc__)
     p.add_argument("--logs", nargs="+", default=list(FREIBURG_LOGS), choices=list(FREIBURG_LOGS))
     p.add_argument("--profile", default="benchmark", help="the configuration ablated (a PROFILES name)")
-    p.add_argument("--base", default="gmapping-like", help="what its improvements are switched off to (a PROFILES name)")
+    p.add_argument("--base", default="scanmatch", help="what its improvements are switched off to (a PROFILES name)")
     p.add_argument("--only", nargs="*", default=None, help="variant names to run (default: all)")
     p.add_argument("--data-dir", default=None)
     args = p.parse_args(argv)

@@ -28,7 +28,7 @@ _U16_MAX = np.iinfo(np.uint16).max
 
 
 @numba.njit(cache=True)
-def _trace(misses, stamp, scan_id, r0, c0, rr, cc):  # pragma: no cover - compiled
+def _trace(misses, stamp, scan_id, r0, c0, rr, cc, margin):  # pragma: no cover - compiled
     rows, cols = misses.shape
     for v in range(rr.shape[0]):
         r1 = rr[v]
@@ -41,7 +41,8 @@ def _trace(misses, stamp, scan_id, r0, c0, rr, cc):  # pragma: no cover - compil
         r = r0
         c = c0
         while r != r1 or c != c1:
-            if 0 <= r < rows and 0 <= c < cols and stamp[r, c] != scan_id:
+            near = abs(r - r1) <= margin and abs(c - c1) <= margin
+            if not near and 0 <= r < rows and 0 <= c < cols and stamp[r, c] != scan_id:
                 stamp[r, c] = scan_id
                 if misses[r, c] < 65535:
                     misses[r, c] += 1
@@ -54,11 +55,12 @@ def _trace(misses, stamp, scan_id, r0, c0, rr, cc):  # pragma: no cover - compil
                 r += sr
 
 
-def trace_misses(spec: GridSpec, origin_xy_m: ArrayLike, ends_xy_m: ArrayLike) -> NDArray[np.int64]:
+def trace_misses(spec: GridSpec, origin_xy_m: ArrayLike, ends_xy_m: ArrayLike, end_margin_cells: int = 0) -> NDArray[np.int64]:
     """Cells ``(n, 2)`` ``[row, col]`` crossed by the beams from an origin to end points (ends excluded).
 
-    Each cell once, in no particular order; cells off the grid are left out. (Bresenham lines between
-    cell indices: the NumPy-free kernel of :meth:`HitMissCounts.add_scan`, returned for tests.)
+    Each cell once, in no particular order; cells off the grid are left out, and so are cells within
+    ``end_margin_cells`` (in rows and in columns) of a beam's end cell. (Bresenham lines between cell
+    indices: the kernel of :meth:`HitMissCounts.add_scan`, returned for tests.)
 
     >>> spec = GridSpec(1.0, 0.0, 0.0, 3, 5)
     >>> sorted(map(tuple, trace_misses(spec, [0.5, 1.5], [[4.5, 1.5]]).tolist()))
@@ -68,7 +70,8 @@ def trace_misses(spec: GridSpec, origin_xy_m: ArrayLike, ends_xy_m: ArrayLike) -
     stamp = np.full(spec.shape, -1, dtype=np.int32)
     o = spec.world_to_cell(np.asarray(origin_xy_m, dtype=np.float64).reshape(2))
     e = spec.world_to_cell(np.asarray(ends_xy_m, dtype=np.float64).reshape(-1, 2))
-    _trace(misses, stamp, 0, int(o[0]), int(o[1]), np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]))
+    _trace(misses, stamp, 0, int(o[0]), int(o[1]), np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
+           int(end_margin_cells))
     return np.argwhere(misses > 0).astype(np.int64)
 
 
@@ -78,9 +81,15 @@ class HitMissCounts:
     Parameters
     ----------
     spec : GridSpec
+    end_margin_cells : int
+        Beams do not count misses within this many cells of their end (a wall seen at a grazing angle
+        is not crossed by the beams that end on it).
     """
 
-    def __init__(self, spec: GridSpec) -> None:
+    def __init__(self, spec: GridSpec, end_margin_cells: int = 0) -> None:
+        if end_margin_cells < 0:
+            raise ValueError(f"end_margin_cells must be >= 0, got {end_margin_cells}")
+        self.end_margin_cells = int(end_margin_cells)
         self.spec = spec
         self.hits: U16 = np.zeros(spec.shape, dtype=np.uint16)
         self.misses: U16 = np.zeros(spec.shape, dtype=np.uint16)
@@ -120,10 +129,11 @@ class HitMissCounts:
         o = spec.world_to_cell(np.asarray(origin_xy_m, dtype=np.float64).reshape(2))
         e = spec.world_to_cell(np.asarray(ends_xy_m, dtype=np.float64).reshape(-1, 2))
         _trace(self.misses, self.stamp, scan_id, int(o[0]), int(o[1]), np.ascontiguousarray(e[:, 0]),
-               np.ascontiguousarray(e[:, 1]))
+               np.ascontiguousarray(e[:, 1]), self.end_margin_cells)
 
-    def occupied(self, min_hit_ratio: float) -> NDArray[np.bool_]:
-        """``(R, C)`` cells hit at least once and in at least ``min_hit_ratio`` of the scans that saw them.
+    def occupied(self, min_hit_ratio: float, keep_hits: int | None = None) -> NDArray[np.bool_]:
+        """``(R, C)`` cells hit at least once and in at least ``min_hit_ratio`` of the scans that saw them
+        (or, with ``keep_hits``, hit at least ``keep_hits`` times, whatever the misses).
 
         >>> c = HitMissCounts(GridSpec(1.0, 0.0, 0.0, 1, 4))
         >>> c.add_scan([0.5, 0.5], [[3.5, 0.5]], [[3.5, 0.5]])   # a wall at column 3
@@ -135,4 +145,6 @@ class HitMissCounts:
         hits = self.hits.astype(np.float32)
         seen = hits + self.misses.astype(np.float32)
         out: NDArray[np.bool_] = (self.hits >= 1) & (hits >= np.float32(min_hit_ratio) * seen)
+        if keep_hits is not None:
+            out |= self.hits >= keep_hits
         return out

@@ -148,7 +148,9 @@ class SlamConfig:
         ``match_map="hits"`` only: count misses too (the beams traced cell by cell,
         :class:`~pfslam.hitmiss.HitMissCounts`), and let a cell hit at least once count for the field
         only while it was hit in at least this fraction of the scans that observed it (hit or crossed).
-        ``None``: off (the default).
+        ``None``: off (the default). Beams count no miss within ``match_miss_margin_m`` of their end
+        (rounded to whole cells); cells hit at least ``match_keep_hits`` times stay whatever their misses
+        (``None``: no such floor).
     prior_xy_m, prior_yaw_rad : float or None
         A motion prior in the matcher (``proposal="scanmatch"``, the heaviest particle's match): standard
         deviations (m, rad) of the correction away from the odometry prediction, penalised as
@@ -235,6 +237,8 @@ class SlamConfig:
     match_max_iters: int = 40
     match_cleared_logodds: float | None = None
     match_min_hit_ratio: float | None = None
+    match_miss_margin_m: float = 0.0
+    match_keep_hits: int | None = None
     prior_xy_m: float | None = None
     prior_yaw_rad: float | None = None
     odom_time_offset_s: float | str | None = None
@@ -334,6 +338,8 @@ class SlamConfig:
                 raise ValueError("SlamConfig.loop_closure needs proposal='scanmatch', particles=1 and match_map='hits'")
             if self.match_cleared_logodds is not None or self.match_min_hit_ratio is not None:
                 raise ValueError("SlamConfig.loop_closure: match_cleared_logodds and match_min_hit_ratio are not supported with it")
+        if not (self.match_miss_margin_m >= 0):
+            raise ValueError(f"SlamConfig.match_miss_margin_m must be >= 0, got {self.match_miss_margin_m}")
         if self.match_min_hit_ratio is not None and not (0.0 < self.match_min_hit_ratio <= 1.0):
             raise ValueError(f"SlamConfig.match_min_hit_ratio must be in (0, 1] or None, got {self.match_min_hit_ratio}")
         for name in ("loop_odom_sigma_xy_m", "loop_odom_sigma_yaw_rad", "loop_window_yaw_rad", "loop_yaw_step_rad",
@@ -373,24 +379,37 @@ PROFILES: dict[str, SlamConfig] = {
         estimate="mean",  # weighted mean: the heaviest particle jumps and smears the map
         logodds_sticky=2 * LOG4,  # walls seen twice survive level beams passing over low obstacles
     ),
-    # the Freiburg benchmark (issue 4): GMapping's improved proposal, one configuration for all three logs
-    "benchmark": SlamConfig(
-        particles=1,  # the scan matcher does the work: 5 or 20 (one shared map) measured no better on MIT
-        # CSAIL and FR079, and 5 broke Intel (0.7-0.8 m, two seeds) — the report of issue 4
-        motion="se2",
-        noise=(0.02, 0.02, 0.01),  # at each update (N > 1 only): body frame...
-        noise_per_motion=(0.1, 0.1, 0.1),  # ...plus 10 % of the motion since the last update
-        temperature=20.0,  # scan log-likelihoods are in the hundreds: tempered, N_eff does not collapse
-        resampler="systematic",
-        resample_threshold=0.5,
-        update_travel_m=0.2,  # GMapping's linearUpdate / angularUpdate
-        update_turn_rad=0.1,
-        proposal="scanmatch",
-        match_map="hits",
-    ),
 }
+# the Freiburg benchmark, first round (issue 4): GMapping's improved proposal, one configuration for all
+# three logs (Intel 0.0412, FR079 0.0744, MIT CSAIL 0.0367 m); the base of the benchmark's ablation
+PROFILES["scanmatch"] = SlamConfig(
+    particles=1,  # the scan matcher does the work: 5 or 20 (one shared map) measured no better on MIT
+    # CSAIL and FR079, and 5 broke Intel (0.7-0.8 m, two seeds) — the report of issue 4
+    motion="se2",
+    noise=(0.02, 0.02, 0.01),  # at each update (N > 1 only): body frame...
+    noise_per_motion=(0.1, 0.1, 0.1),  # ...plus 10 % of the motion since the last update
+    temperature=20.0,  # scan log-likelihoods are in the hundreds: tempered, N_eff does not collapse
+    resampler="systematic",
+    resample_threshold=0.5,
+    update_travel_m=0.2,  # GMapping's linearUpdate / angularUpdate
+    update_turn_rad=0.1,
+    proposal="scanmatch",
+    match_map="hits",
+)
+# the Freiburg benchmark (issue 4): the same, one configuration for all three logs, plus (measured with
+# python -m pfslam.ablation, each switched off alone):
+PROFILES["benchmark"] = PROFILES["scanmatch"].with_(
+    # the odometry is ~0.1 s ahead of the scans on FR079 and MIT CSAIL, on time on Intel: estimated from a
+    # first run over 600 scans (-0.13 / -0.10 / 0.00 s)
+    odom_time_offset_s="auto",
+    # hits and misses: cells hit in under 30 % of the scans that saw them (people walking by) leave the
+    # matcher's field; 0.15 and 0.3 keep Intel, 0.35-0.45 break it, while FR079 gains up to 0.45
+    match_min_hit_ratio=0.3,
+)
 """Named configurations: ``"study"`` (faithful), ``"best"`` (what reaches the accuracy targets on the
-simulated THOR data) and ``"benchmark"`` (the real Freiburg logs: motion-gated scan matching)."""
+simulated THOR data), ``"scanmatch"`` (the real Freiburg logs: motion-gated scan matching) and
+``"benchmark"`` (that, with the odometry time offset estimated and moving objects faded from the
+matcher's map)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -632,7 +651,7 @@ def _match(
     if hit_counts is not None and cfg.match_cleared_logodds is not None:
         occ = occ & (grid_map.logodds > np.float32(cfg.match_cleared_logodds))
     if hit_miss is not None and cfg.match_min_hit_ratio is not None:
-        occ = hit_miss.occupied(cfg.match_min_hit_ratio)
+        occ = hit_miss.occupied(cfg.match_min_hit_ratio, cfg.match_keep_hits)
     best = int(np.argmax(log_w))
     field_, win = local_field(occ, grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0,
                               cfg.match_sigma_m, cfg.match_max_dist_m)
@@ -646,8 +665,13 @@ def _match(
     return out, lls
 
 
-def _estimate_time_offset(log: ScanLog, cfg: SlamConfig) -> float:
-    """``SlamConfig.odom_time_offset_s = "auto"``: the offset that best explains a first run's headings."""
+def estimate_odometry_offset(log: ScanLog, cfg: SlamConfig) -> float:
+    """The odometry time offset of ``SlamConfig.odom_time_offset_s = "auto"`` (seconds, a multiple of 0.01).
+
+    Runs ``cfg`` without the offset and without loop closure on the first ``cfg.odom_time_offset_scans``
+    scans, and returns the offset in −0.3 … 0.3 s that best explains its update poses' heading changes
+    (:func:`~pfslam.timeoffset.estimate_time_offset`); 0 with fewer than 10 updates.
+    """
     prefix = log.slice(0, min(len(log), cfg.odom_time_offset_scans))
     first = run(prefix, cfg.with_(odom_time_offset_s=None, loop_closure=False))
     scans = np.r_[0, first.update_scans]
@@ -709,7 +733,7 @@ def run(
     time_offset = 0.0
     t_offset0 = time.perf_counter()
     if cfg.odom_time_offset_s is not None:
-        time_offset = _estimate_time_offset(log, cfg) if cfg.odom_time_offset_s == "auto" else float(cfg.odom_time_offset_s)
+        time_offset = estimate_odometry_offset(log, cfg) if cfg.odom_time_offset_s == "auto" else float(cfg.odom_time_offset_s)
         if time_offset != 0.0:
             log = replace(log, odom_pose=shift_odometry(log.stamps_s, log.odom_pose, time_offset))
     t_offset = time.perf_counter() - t_offset0
@@ -790,7 +814,9 @@ def run(
     hit_counts = HitCounts(grid_map.spec) if scanmatch and cfg.match_map == "hits" else None
     if hit_counts is not None:
         hit_counts.add(sp.hits_xy_m)
-    hit_miss = HitMissCounts(grid_map.spec) if hit_counts is not None and cfg.match_min_hit_ratio is not None else None
+    hit_miss = None
+    if hit_counts is not None and cfg.match_min_hit_ratio is not None:
+        hit_miss = HitMissCounts(grid_map.spec, int(round(cfg.match_miss_margin_m / cfg.resolution_m)))
     if hit_miss is not None:
         hit_miss.add_scan(sp.origin_xy_m, sp.vertices_xy_m, sp.hits_xy_m)
     if graph is not None:

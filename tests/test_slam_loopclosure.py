@@ -36,7 +36,7 @@ def test_defaults_are_off():
 
 def test_poses_at_every_scan_follow_the_graph_nodes(room):
     log, true = room
-    res = run(log, PROFILES["benchmark"].with_(**LOOP))
+    res = run(log, PROFILES["scanmatch"].with_(**LOOP))
     g = res.graph
     assert g is not None and len(g.node_scans) == len(res.update_scans) + 1 and g.node_scans[0] == 0
     assert g.stats["attempts"] > 0 and g.stats["accepted"] > 0 and len(g.loop_edges) > 0
@@ -57,15 +57,15 @@ def test_poses_at_every_scan_follow_the_graph_nodes(room):
 
 def test_no_accepted_closure_gives_the_plain_track(room):
     log, _ = room
-    plain = run(log.slice(0, 150), PROFILES["benchmark"])
-    graph = run(log.slice(0, 150), PROFILES["benchmark"].with_(**LOOP, loop_min_score=1.0))
+    plain = run(log.slice(0, 150), PROFILES["scanmatch"])
+    graph = run(log.slice(0, 150), PROFILES["scanmatch"].with_(**LOOP, loop_min_score=1.0))
     assert graph.graph is not None and graph.graph.stats["accepted"] == 0
     assert np.allclose(graph.pose, plain.pose, atol=1e-9)
 
 
 def test_snapshots_are_built_from_the_nodes(room):
     log, _ = room
-    res = run(log.slice(0, 120), PROFILES["benchmark"].with_(**LOOP), snapshot_scans=[0, 60, 119])
+    res = run(log.slice(0, 120), PROFILES["scanmatch"].with_(**LOOP), snapshot_scans=[0, 60, 119])
     assert [k for k, _, _ in res.snapshots] == [0, 60, 119]
     known = [int(np.count_nonzero(lo)) for _, lo, _ in res.snapshots]
     assert known[0] < known[1] < known[2]
@@ -98,6 +98,6 @@ def test_a_time_offset_in_the_odometry_is_found_and_undone(room):
     ],
 )
 def test_clear_errors(change, word):
-    base = PROFILES["benchmark"] if change.get("loop_closure") else SlamConfig()
+    base = PROFILES["scanmatch"] if change.get("loop_closure") else SlamConfig()
     with pytest.raises(ValueError, match=word):
         base.with_(**change)

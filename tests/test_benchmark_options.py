@@ -1,0 +1,18 @@
+"""The benchmark profile's options on the real Freiburg logs (skipped without the data, failing under CI)."""
+
+from pathlib import Path
+
+import pytest
+
+from pfslam.benchmark import load_log
+from pfslam.slam import PROFILES, estimate_odometry_offset
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "offset_s"), [("fr079", -0.13), ("mit-csail", -0.10), ("intel", 0.0)])
+def test_the_odometry_time_offset_of_each_log(freiburg_dir: Path, name: str, offset_s: float) -> None:
+    # the odometry written for a scan runs ~0.1 s ahead on FR079 and MIT CSAIL, and is on time on Intel
+    log = load_log(freiburg_dir / f"{name}.orig.bag")
+    cfg = PROFILES["benchmark"]
+    assert cfg.odom_time_offset_s == "auto" and cfg.odom_time_offset_scans == 600
+    assert estimate_odometry_offset(log, cfg) == pytest.approx(offset_s, abs=0.015)
