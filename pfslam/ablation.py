@@ -272,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.only:
         variants = {k: v for k, v in variants.items() if k in args.only}
     print(TABLE_HEADER, flush=True)
-    for row in benchmark_table(variants, args.logs, args.data_dir):
+    for row in benchmark_table(variants, args.logs, args.data_dir, progress=True):  # rows on stderr as they come
         print(format_row(row), flush=True)
     return 0
 

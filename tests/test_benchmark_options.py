@@ -16,3 +16,17 @@ def test_the_odometry_time_offset_of_each_log(freiburg_dir: Path, name: str, off
     cfg = PROFILES["benchmark"]
     assert cfg.odom_time_offset_s == "auto" and cfg.odom_time_offset_scans == 600
     assert estimate_odometry_offset(log, cfg) == pytest.approx(offset_s, abs=0.015)
+
+
+@pytest.mark.slow
+def test_mit_killian_maps_with_the_benchmark_profile(freiburg_dir: Path, tmp_path: Path) -> None:
+    from pfslam.benchmark import MAP_ONLY_LOGS, map_log
+
+    log_file, options = MAP_ONLY_LOGS["mit-killian"]
+    assert options == {"range_max_m": 51.0}  # its "no return" is written as ~51.1 m
+    log = load_log(freiburg_dir / log_file, **options)
+    assert len(log) == 17480 and log.range_max_m == 51.0
+    row = map_log(freiburg_dir / log_file, PROFILES["benchmark"].with_(odom_time_offset_scans=300), tmp_path,
+                  max_scans=800, **options)
+    assert row["scans"] == 800 and row["updates"] > 100 and row["path_m"] > 20
+    assert (tmp_path / "map.png").stat().st_size > 10_000 and (tmp_path / "map.json").exists()

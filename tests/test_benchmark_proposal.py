@@ -12,5 +12,5 @@ from pfslam.slam import PROFILES
 def test_the_benchmark_profile_beats_gmapping_on_mit_csail(freiburg_dir: Path) -> None:
     row = score_log(freiburg_dir / "mit-csail.orig.bag", freiburg_dir / "mit-csail.relations", PROFILES["benchmark"])
     assert row["relations_used"] == 1172 and row["relations_missing"] == 0
-    assert row["relations_trans_mean_m"] < TARGETS_M["mit-csail"] == 0.054  # measured 0.0367 ± 0.0328
-    assert row["relations_rot_mean_deg"] < 1.0  # measured 0.65
+    assert row["relations_trans_mean_m"] < TARGETS_M["mit-csail"] == 0.054  # measured 0.0364 ± 0.0314 (scanmatch: 0.0367)
+    assert row["relations_rot_mean_deg"] < 1.0  # measured 0.58
