@@ -131,9 +131,12 @@ class HitMissCounts:
         _trace(self.misses, self.stamp, scan_id, int(o[0]), int(o[1]), np.ascontiguousarray(e[:, 0]),
                np.ascontiguousarray(e[:, 1]), self.end_margin_cells)
 
-    def occupied(self, min_hit_ratio: float, keep_hits: int | None = None) -> NDArray[np.bool_]:
+    def occupied(
+        self, min_hit_ratio: float, keep_hits: int | None = None, window: tuple[slice, slice] | None = None
+    ) -> NDArray[np.bool_]:
         """``(R, C)`` cells hit at least once and in at least ``min_hit_ratio`` of the scans that saw them
-        (or, with ``keep_hits``, hit at least ``keep_hits`` times, whatever the misses).
+        (or, with ``keep_hits``, hit at least ``keep_hits`` times, whatever the misses); with ``window``
+        (``(rows, cols)`` slices), only those cells.
 
         >>> c = HitMissCounts(GridSpec(1.0, 0.0, 0.0, 1, 4))
         >>> c.add_scan([0.5, 0.5], [[3.5, 0.5]], [[3.5, 0.5]])   # a wall at column 3
@@ -142,9 +145,11 @@ class HitMissCounts:
         >>> c.hits.tolist(), c.misses.tolist(), c.occupied(0.6).tolist()
         ([[0, 0, 1, 2]], [[3, 3, 2, 0]], [[False, False, False, True]])
         """
-        hits = self.hits.astype(np.float32)
-        seen = hits + self.misses.astype(np.float32)
-        out: NDArray[np.bool_] = (self.hits >= 1) & (hits >= np.float32(min_hit_ratio) * seen)
+        h = self.hits if window is None else self.hits[window]
+        m = self.misses if window is None else self.misses[window]
+        hits = h.astype(np.float32)
+        seen = hits + m.astype(np.float32)
+        out: NDArray[np.bool_] = (h >= 1) & (hits >= np.float32(min_hit_ratio) * seen)
         if keep_hits is not None:
-            out |= self.hits >= keep_hits
+            out |= h >= keep_hits
         return out

@@ -537,6 +537,17 @@ def local_field(
     ((0.0, 6.0, 4, 4), (4, 4))
     """
     occ = np.asarray(occupied, dtype=bool)
+    (rows, cols), window = local_window(grid, centre_xy_m, half_width_m)
+    return likelihood_field(occ[rows, cols], grid.resolution_m, sigma_m, max_dist_m), window
+
+
+def local_window(grid: GridSpec, centre_xy_m: ArrayLike, half_width_m: float) -> tuple[tuple[slice, slice], GridSpec]:
+    """The cells of :func:`local_field`'s window: ``((rows, cols) slices of grid, the window's GridSpec)``.
+
+    >>> (r, c), w = local_window(GridSpec(1.0, 0.0, 0.0, 10, 10), [1.5, 8.5], 2.0)
+    >>> (r.start, r.stop, c.start, c.stop), w.shape
+    ((6, 10, 0, 4), (4, 4))
+    """
     centre = np.asarray(centre_xy_m, dtype=np.float64).reshape(2)
     rc = grid.world_to_cell(centre)
     h = int(np.ceil(half_width_m / grid.resolution_m))
@@ -546,4 +557,4 @@ def local_field(
         raise ValueError(f"local_field: the window around {centre.tolist()} lies outside the map")
     window = GridSpec(grid.resolution_m, grid.x_min_m + c0 * grid.resolution_m, grid.y_min_m + r0 * grid.resolution_m,
                       r1 - r0, c1 - c0)
-    return likelihood_field(occ[r0:r1, c0:c1], grid.resolution_m, sigma_m, max_dist_m), window
+    return (slice(r0, r1), slice(c0, c1)), window

@@ -58,7 +58,7 @@ from .graphmap import GraphMapper, GraphRecord
 from .hitmiss import HitMissCounts
 from .loopclosure import compose_at_scans
 from .posegraph import ROBUST_KERNELS
-from .scanmatch import field_floor, local_field, match_scan, refine_poses
+from .scanmatch import field_floor, likelihood_field, local_field, local_window, match_scan, refine_poses
 from .timeoffset import estimate_time_offset, shift_odometry
 
 F64 = NDArray[np.float64]
@@ -650,11 +650,14 @@ def _match(
     occ = grid_map.occupied.view(bool) if hit_counts is None else hit_counts.counts >= 1
     if hit_counts is not None and cfg.match_cleared_logodds is not None:
         occ = occ & (grid_map.logodds > np.float32(cfg.match_cleared_logodds))
-    if hit_miss is not None and cfg.match_min_hit_ratio is not None:
-        occ = hit_miss.occupied(cfg.match_min_hit_ratio, cfg.match_keep_hits)
     best = int(np.argmax(log_w))
-    field_, win = local_field(occ, grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0,
-                              cfg.match_sigma_m, cfg.match_max_dist_m)
+    if hit_miss is not None and cfg.match_min_hit_ratio is not None:  # the ratio on the window's cells only
+        cells, win = local_window(grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0)
+        field_ = likelihood_field(hit_miss.occupied(cfg.match_min_hit_ratio, cfg.match_keep_hits, cells),
+                                  grid_map.spec.resolution_m, cfg.match_sigma_m, cfg.match_max_dist_m)
+    else:
+        field_, win = local_field(occ, grid_map.spec, poses[best, :2], cfg.match_max_range_m + 1.0,
+                                  cfg.match_sigma_m, cfg.match_max_dist_m)
     climb = (cfg.match_xy_step_m, cfg.match_yaw_step_rad, cfg.match_halvings, cfg.match_max_iters)
     p, ll = match_scan(poses[best], pts, field_, win, floor, cfg.match_search_xy_m, cfg.match_search_yaw_rad,
                        cfg.match_search_xy_step_m, cfg.match_search_yaw_step_rad, *climb,
