@@ -383,9 +383,10 @@ def execute(
             execution_timeout=timeout_s,
             store_widget_state=True,
             engine_name=ENGINE_NAME,  # papermill's engine without the Output-widget deadlock
-            # the kernel's own log: errors only (not its 'running over TCP' warning at every start);
-            # warnings raised by a chapter's code still show in the notebook
-            extra_arguments=["--IPKernelApp.log_level=ERROR"],
+            # the kernel's own log off (its 'running over TCP' warning at every start, and the
+            # 'KeyboardInterrupt caught' that jupyter_client's shutdown interrupt makes it print);
+            # a chapter's own warnings and errors still show in the notebook and fail the execution
+            extra_arguments=["--IPKernelApp.log_level=CRITICAL"],
         )
     return out
 
@@ -635,14 +636,14 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
             done(jobs[i], _run_job(layout, jobs[i], force, None))
         return times
     import multiprocessing
-    from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     env = {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // workers))}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {pool.submit(_run_job, layout, jobs[i], force, env): jobs[i] for i in order}
         pending = set(futures)
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)  # log each one as it ends
             for f in finished:
                 if f.exception() is None:
                     done(futures[f], f.result())
