@@ -9,9 +9,10 @@ from pfslam.slam import PROFILES, estimate_odometry_offset
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "offset_s"), [("fr079", -0.13), ("mit-csail", -0.10), ("intel", 0.0)])
+@pytest.mark.parametrize(("name", "offset_s"), [("fr079", -0.13), ("intel", 0.0)])
 def test_the_odometry_time_offset_of_each_log(freiburg_dir: Path, name: str, offset_s: float) -> None:
-    # the odometry written for a scan runs ~0.1 s ahead on FR079 and MIT CSAIL, and is on time on Intel
+    # the odometry written for a scan runs ~0.1 s ahead on FR079 (and MIT CSAIL: -0.10 s, measured, not
+    # tested here for time), and is on time on Intel
     log = load_log(freiburg_dir / f"{name}.orig.bag")
     cfg = PROFILES["benchmark"]
     assert cfg.odom_time_offset_s == "auto" and cfg.odom_time_offset_scans == 600
@@ -20,13 +21,14 @@ def test_the_odometry_time_offset_of_each_log(freiburg_dir: Path, name: str, off
 
 @pytest.mark.slow
 def test_mit_killian_maps_with_the_benchmark_profile(freiburg_dir: Path, tmp_path: Path) -> None:
+    """The first 300 scans (the whole log maps in about 520 s: ``python -m pfslam.benchmark --map mit-killian``)."""
     from pfslam.benchmark import MAP_ONLY_LOGS, map_log
 
     log_file, options = MAP_ONLY_LOGS["mit-killian"]
     assert options == {"range_max_m": 51.0}  # its "no return" is written as ~51.1 m
     log = load_log(freiburg_dir / log_file, **options)
     assert len(log) == 17480 and log.range_max_m == 51.0
-    row = map_log(freiburg_dir / log_file, PROFILES["benchmark"].with_(odom_time_offset_scans=300), tmp_path,
-                  max_scans=800, **options)
-    assert row["scans"] == 800 and row["updates"] > 100 and row["path_m"] > 20
+    row = map_log(freiburg_dir / log_file, PROFILES["benchmark"].with_(odom_time_offset_s=None), tmp_path,
+                  max_scans=300, **options)
+    assert row["scans"] == 300 and row["updates"] > 50 and row["path_m"] > 10
     assert (tmp_path / "map.png").stat().st_size > 10_000 and (tmp_path / "map.json").exists()

@@ -34,6 +34,7 @@ def test_defaults_are_off():
         assert not PROFILES[name].loop_closure and PROFILES[name].odom_time_offset_s is None
 
 
+@pytest.mark.slow
 def test_poses_at_every_scan_follow_the_graph_nodes(room):
     log, true = room
     res = run(log, PROFILES["scanmatch"].with_(**LOOP))
@@ -55,6 +56,7 @@ def test_poses_at_every_scan_follow_the_graph_nodes(room):
     assert res.logodds.shape == res.grid.shape and (res.logodds > 0).sum() > 100
 
 
+@pytest.mark.slow
 def test_no_accepted_closure_gives_the_plain_track(room):
     log, _ = room
     plain = run(log.slice(0, 150), PROFILES["scanmatch"])
@@ -75,6 +77,7 @@ def test_snapshots_are_built_from_the_nodes(room):
     assert np.mean((last_lo > 0) == (res.logodds > 0)) > 0.99
 
 
+@pytest.mark.slow
 def test_a_time_offset_in_the_odometry_is_found_and_undone(room):
     log, true = room
     late = dataclasses.replace(log, odom_pose=shift_odometry(log.stamps_s, log.odom_pose, 0.1))  # 0.1 s ahead
