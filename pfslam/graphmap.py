@@ -107,7 +107,6 @@ class GraphMapper:
         self.submaps: list[_Submap] = []
         self.pending = False
         self.last_opt = 0
-        self.innovations: list[tuple[float, ...]] = []
         self.buffer: list[tuple[int, int, F64, F64, float]] = []
         self.stats: dict[str, float] = dict(attempts=0, accepted=0, deferred=0, gated=0, pruned=0, optimisations=0, submaps=0,
                                             submap_fields=0, search_s=0.0, optimise_s=0.0)
@@ -249,7 +248,6 @@ class GraphMapper:
         self._edge(a, m, z, info, True, score, (self.cfg.loop_edge_sigma_xy_m**2, self.cfg.loop_edge_sigma_yaw_rad**2))
         self.stats["accepted"] += 1
         e = edge_errors(self.poses, [a], [m], z[None])[0]
-        self.innovations.append((m, a, score, *e.tolist()))
         if math.sqrt(float(e @ info @ e)) > self.cfg.loop_trigger_mahalanobis:
             self.pending = True
 
