@@ -576,6 +576,17 @@ def _same_as_book(chapter: Chapter, parameters: Mapping[str, Any], defaults: Map
     return all(k in defaults and defaults[k] == v and type(defaults[k]) is type(v) for k, v in parameters.items())
 
 
+def _resolved_report_runs(layout: Layout) -> Iterator[tuple[Chapter, str, str, dict[str, Any], bool]]:
+    """``(chapter, dataset, run name, parameters, same as the book's execution)`` of every report run."""
+    for name in toc_chapters(layout.book):
+        chapter = layout.chapter(name)
+        if _missing_data(chapter) is not None:
+            continue
+        defaults = default_parameters(chapter)
+        for dataset, run_name, parameters in chapter.report_runs():
+            yield chapter, dataset, run_name, parameters, _same_as_book(chapter, parameters, defaults)
+
+
 def report_jobs(layout: Layout) -> list[Job]:
     """One :class:`Job` per chapter, report data set and variant (chapters whose data is present).
 
@@ -583,14 +594,8 @@ def report_jobs(layout: Layout) -> list[Job]:
     it gets no job of its own (:func:`report_runs` points at the book's execution instead).
     """
     jobs = []
-    for name in toc_chapters(layout.book):
-        chapter = layout.chapter(name)
-        if _missing_data(chapter) is not None:
-            continue
-        defaults = default_parameters(chapter)
-        for dataset, run_name, parameters in chapter.report_runs():
-            if _same_as_book(chapter, parameters, defaults):
-                continue
+    for chapter, dataset, run_name, parameters, same in _resolved_report_runs(layout):
+        if not same:
             root = layout.executed / "report" / dataset
             jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}"))
     return jobs
@@ -682,14 +687,8 @@ def report_runs(layout: Layout) -> dict[str, dict[str, Path]]:
     A run with the chapter's default parameters is the book's execution, ``build/executed/<chapter>``.
     """
     runs: dict[str, dict[str, Path]] = {}
-    for name in toc_chapters(layout.book):
-        chapter = layout.chapter(name)
-        if _missing_data(chapter) is not None:
-            continue
-        defaults = default_parameters(chapter)
-        for dataset, run_name, parameters in chapter.report_runs():
-            same = _same_as_book(chapter, parameters, defaults)
-            runs.setdefault(dataset, {})[run_name] = layout.executed / (name if same else f"report/{dataset}/{run_name}")
+    for chapter, dataset, run_name, _, same in _resolved_report_runs(layout):
+        runs.setdefault(dataset, {})[run_name] = layout.executed / (chapter.name if same else f"report/{dataset}/{run_name}")
     return runs
 
 
