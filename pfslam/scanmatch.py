@@ -459,18 +459,28 @@ def match_scan(
                                  search_yaw_step_rad, xy_step_m, yaw_step_rad, n_halvings, max_iters,
                                  0.0 if prior_xy_m is None else prior_xy_m**-2,
                                  0.0 if prior_yaw_rad is None else prior_yaw_rad**-2)
-    nx = int(round(search_xy_m / search_xy_step_m)) if search_xy_m > 0 else 0
-    na = int(round(search_yaw_rad / search_yaw_step_rad)) if search_yaw_rad > 0 else 0
-    if nx or na:
-        k = np.arange(-nx, nx + 1) * search_xy_step_m
-        a = np.arange(-na, na + 1) * search_yaw_step_rad
-        g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
-        # nearest offsets first, so that among equal scores the one closest to the guess wins
-        g = g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
+    g = _search_offsets(search_xy_m, search_yaw_rad, search_xy_step_m, search_yaw_step_rad)
+    if g is not None:
         s = scan_log_likelihood(p0 + g, points_body, field, grid, floor)
         p0 = p0 + g[int(np.argmax(s))]
     out, ll = refine_poses(p0[None], points_body, field, grid, floor, xy_step_m, yaw_step_rad, n_halvings, max_iters)
     return out[0], float(ll[0])
+
+
+def _search_offsets(search_xy_m: float, search_yaw_rad: float, search_xy_step_m: float,
+                    search_yaw_step_rad: float) -> F64 | None:
+    """``(M, 3)`` offsets of the exhaustive window, nearest first (``None``: no window).
+
+    Nearest first, so that among equal scores the one closest to the guess wins.
+    """
+    nx = int(round(search_xy_m / search_xy_step_m)) if search_xy_m > 0 else 0
+    na = int(round(search_yaw_rad / search_yaw_step_rad)) if search_yaw_rad > 0 else 0
+    if not (nx or na):
+        return None
+    k = np.arange(-nx, nx + 1) * search_xy_step_m
+    a = np.arange(-na, na + 1) * search_yaw_step_rad
+    g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+    return g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
 
 
 def _match_with_prior(
@@ -481,13 +491,8 @@ def _match_with_prior(
     """:func:`match_scan` maximising the log-likelihood plus the motion prior around ``p0``."""
     _check_climb(xy_step_m, yaw_step_rad, n_halvings, max_iters)
     start = p0.copy()
-    nx = int(round(search_xy_m / search_xy_step_m)) if search_xy_m > 0 else 0
-    na = int(round(search_yaw_rad / search_yaw_step_rad)) if search_yaw_rad > 0 else 0
-    if nx or na:
-        k = np.arange(-nx, nx + 1) * search_xy_step_m
-        a = np.arange(-na, na + 1) * search_yaw_step_rad
-        g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
-        g = g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
+    g = _search_offsets(search_xy_m, search_yaw_rad, search_xy_step_m, search_yaw_step_rad)
+    if g is not None:
         s = scan_log_likelihood(p0 + g, points_body, field, grid, floor)
         s = s - 0.5 * (w_xy * (g[:, 0] ** 2 + g[:, 1] ** 2) + w_yaw * g[:, 2] ** 2)
         start = p0 + g[int(np.argmax(s))]
