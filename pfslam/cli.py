@@ -19,8 +19,8 @@ from collections.abc import Sequence
 COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("pfslam.sim.make", "generate a simulated THOR data set in the course's .mat format"),
     "run": ("pfslam.runner", "run particle-filter SLAM on a data set or a log and write figures and metrics"),
-    "bench": ("pfslam.bench", "measure the update kernel and end-to-end speed"),
-    "evaluate": ("pfslam.evaluate", "score a TUM trajectory against benchmark relations"),
+    "bench": ("pfslam.eval.bench", "measure the update kernel and end-to-end speed"),
+    "evaluate": ("pfslam.eval.evaluate", "score a TUM trajectory against benchmark relations"),
 }
 
 

@@ -631,7 +631,7 @@ def plot_map_vs_truth(
 
     A true occupied cell (only the ``truth_observed`` ones, when given) is *missed* when no estimated
     occupied cell (log-odds above ``occupied_threshold``) lies within ``tolerance_cells`` of its centre,
-    as in :func:`pfslam.metrics.map_scores`.
+    as in :func:`pfslam.eval.metrics.map_scores`.
 
     Parameters
     ----------
@@ -712,15 +712,15 @@ def html_table(header: Any, rows: Any) -> str:
 def relation_scan_indices(stamps_s: ArrayLike, relations: Any, stamp_tol_s: float = 1e-4) -> np.ndarray:
     """``(M, 2)`` scan indices of the two stamps of every relation, ``-1`` where a stamp is not a scan.
 
-    Matches stamps as :func:`pfslam.metrics.relation_errors` does (nearest stamp within ``stamp_tol_s``),
+    Matches stamps as :func:`pfslam.eval.metrics.relation_errors` does (nearest stamp within ``stamp_tol_s``),
     so that the rows with both indices ``>= 0`` are, in order, the relations it scores.
 
-    >>> from pfslam.metrics import Relations
+    >>> from pfslam.eval.metrics import Relations
     >>> rel = Relations(np.array([0.0, 1.0]), np.array([2.0, 5.0]), np.zeros((2, 3)))
     >>> relation_scan_indices([0.0, 1.0, 2.0], rel).tolist()
     [[0, 2], [1, -1]]
     """
-    from .metrics import _match_stamps
+    from .eval.metrics import _match_stamps
 
     st = np.asarray(stamps_s, dtype=np.float64)
     i1, _ = _match_stamps(st, np.asarray(relations.t1_s, dtype=np.float64), stamp_tol_s)
@@ -739,7 +739,7 @@ def plot_relation_errors_vs_span(
 
     Parameters
     ----------
-    relations : pfslam.metrics.Relations
+    relations : pfslam.eval.metrics.Relations
     errors_m : dict of str to (U,) array_like of float
         Per-relation translational errors (``RelationErrors.trans_m``) of each method, metres.
     used : (M,) array_like of bool

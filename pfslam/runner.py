@@ -33,9 +33,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .evaluate import json_safe
+from .eval.evaluate import json_safe
 from .export import write_map_pgm_yaml, write_tum
-from .metrics import (
+from .eval.metrics import (
     Relations,
     ate_rmse,
     dead_reckoning,

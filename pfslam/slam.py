@@ -54,12 +54,12 @@ from .mapping import LOG4, LogOddsMap
 from .motion import noise_vector, predict_additive, predict_se2
 from .resample import RESAMPLERS
 from .robot import Robot, ThorHead
-from .graphmap import GraphMapper, GraphRecord
-from .hitmiss import HitMissCounts
-from .loopclosure import compose_at_scans
-from .posegraph import ROBUST_KERNELS
-from .scanmatch import field_floor, likelihood_field, local_field, local_window, match_scan, refine_poses
-from .timeoffset import estimate_time_offset, shift_odometry
+from .backend.graphmap import GraphMapper, GraphRecord
+from .frontend.hitmiss import HitMissCounts
+from .backend.loopclosure import compose_at_scans
+from .backend.posegraph import ROBUST_KERNELS
+from .frontend.scanmatch import field_floor, likelihood_field, local_field, local_window, match_scan, refine_poses
+from .frontend.timeoffset import estimate_time_offset, shift_odometry
 
 F64 = NDArray[np.float64]
 
@@ -123,10 +123,10 @@ class SlamConfig:
     proposal : {"none", "scanmatch"}
         ``"scanmatch"``: GMapping's improved proposal. At each update the scan (hits below
         ``match_max_range_m``; farther beams count as no return, for the map too) is matched against the
-        likelihood field (:mod:`pfslam.scanmatch`) of a window of the map around the heaviest particle:
-        one particle is moved by :func:`~pfslam.scanmatch.match_scan`; several are all shifted by the
+        likelihood field (:mod:`pfslam.frontend.scanmatch`) of a window of the map around the heaviest particle:
+        one particle is moved by :func:`~pfslam.frontend.scanmatch.match_scan`; several are all shifted by the
         correction that ``match_scan`` finds for the heaviest, then each climbs with
-        :func:`~pfslam.scanmatch.refine_poses`; the weights take ``log_w + ll / temperature`` (``ll``:
+        :func:`~pfslam.frontend.scanmatch.refine_poses`; the weights take ``log_w + ll / temperature`` (``ll``:
         the scan log-likelihood) instead of the map correlation. ``"none"``: the study's correlation.
     match_map : {"logodds", "hits"}
         What the field is built from: the occupied cells of the log-odds map, or every cell with at least
@@ -137,16 +137,16 @@ class SlamConfig:
     match_max_range_m : float
         Hits at or beyond this range are no returns when ``proposal="scanmatch"``.
     match_search_xy_m, match_search_yaw_rad, match_search_xy_step_m, match_search_yaw_step_rad : float
-        The exhaustive window of :func:`~pfslam.scanmatch.match_scan` (half-widths and steps; 0: none).
+        The exhaustive window of :func:`~pfslam.frontend.scanmatch.match_scan` (half-widths and steps; 0: none).
     match_xy_step_m, match_yaw_step_rad, match_halvings, match_max_iters
-        The hill climb (:func:`~pfslam.scanmatch.refine_poses`).
+        The hill climb (:func:`~pfslam.frontend.scanmatch.refine_poses`).
     match_cleared_logodds : float or None
         ``match_map="hits"`` only: a cell hit at least once counts for the field only while its log-odds
         stays above this value, so that what free space has cleared again and again (people walking by)
         leaves the field. ``None``: every cell ever hit counts (the default).
     match_min_hit_ratio : float or None
         ``match_map="hits"`` only: count misses too (the beams traced cell by cell,
-        :class:`~pfslam.hitmiss.HitMissCounts`), and let a cell hit at least once count for the field
+        :class:`~pfslam.frontend.hitmiss.HitMissCounts`), and let a cell hit at least once count for the field
         only while it was hit in at least this fraction of the scans that observed it (hit or crossed).
         ``None``: off (the default). Beams count no miss within ``match_miss_margin_m`` of their end
         (rounded to whole cells); cells hit at least ``match_keep_hits`` times stay whatever their misses
@@ -155,10 +155,10 @@ class SlamConfig:
         A motion prior in the matcher (``proposal="scanmatch"``, the heaviest particle's match): standard
         deviations (m, rad) of the correction away from the odometry prediction, penalised as
         ``−½ (|Δt|² / prior_xy_m² + Δyaw² / prior_yaw_rad²)`` in the search and the climb
-        (:func:`~pfslam.scanmatch.match_scan`). ``None``: no prior (the default).
+        (:func:`~pfslam.frontend.scanmatch.match_scan`). ``None``: no prior (the default).
     odom_time_offset_s : float or "auto" or None
-        Read each scan's odometry at its stamp plus this offset (seconds; :func:`~pfslam.timeoffset.shift_odometry`).
-        ``"auto"``: estimate it first (:func:`~pfslam.timeoffset.estimate_time_offset`, offsets −0.3 … 0.3 s
+        Read each scan's odometry at its stamp plus this offset (seconds; :func:`~pfslam.frontend.timeoffset.shift_odometry`).
+        ``"auto"``: estimate it first (:func:`~pfslam.frontend.timeoffset.estimate_time_offset`, offsets −0.3 … 0.3 s
         in 0.01 s steps) from a run of this configuration without the offset and without loop closure on
         the first ``odom_time_offset_scans`` scans; the run then starts over with it
         (``SlamResult.odom_time_offset_s``). ``None``: the log's odometry as it is (the default).
@@ -170,21 +170,21 @@ class SlamConfig:
         ``loop_submap_nodes`` nodes close a submap (their end points in the frame of their middle
         node). Every ``loop_every``-th node's scan (at most ``loop_points`` end points) is matched
         against up to ``loop_max_candidates`` old submaps (last node at least ``loop_min_gap_nodes``
-        before it, anchor within ``loop_max_dist_m``) by :func:`~pfslam.loopclosure.match_submap`
+        before it, anchor within ``loop_max_dist_m``) by :func:`~pfslam.backend.loopclosure.match_submap`
         (window ``±loop_window_xy_m``, ``±loop_window_yaw_rad`` in steps of ``loop_yaw_step_rad``, blocks of
         ``loop_block`` cells; field ``loop_sigma_m``, ``loop_field_max_m``); a normalised score of at
         least ``loop_min_score`` adds a loop edge (standard deviations ``loop_edge_sigma_xy_m``,
         ``loop_edge_sigma_yaw_rad``; with ``loop_anisotropic``, the translation information is shaped by the
-        curvature of the match score, :func:`~pfslam.loopclosure.anisotropic_information`, so that a
+        curvature of the match score, :func:`~pfslam.backend.loopclosure.anisotropic_information`, so that a
         corridor's length is barely constrained; robust kernel ``loop_kernel`` of scale
         ``loop_kernel_scale``). With ``loop_consistency``, a closure is only accepted when the correction it
         asks agrees (within ``loop_consistency_xy_m``, ``loop_consistency_yaw_rad``) with the current
         estimate or with that of another closure of a node less than ``loop_consistency_nodes`` back
-        (:func:`~pfslam.loopclosure.corrections_agree`); others wait for such a partner. Before that,
+        (:func:`~pfslam.backend.loopclosure.corrections_agree`); others wait for such a partner. Before that,
         with ``loop_gate_sigmas`` set, a closure whose correction exceeds ``loop_gate_sigmas`` times the
-        standard deviation that the graph allows between the two nodes (:func:`~pfslam.posegraph.path_variance`
+        standard deviation that the graph allows between the two nodes (:func:`~pfslam.backend.posegraph.path_variance`
         of the edges' variances), plus those tolerances, is rejected as implausible. The graph
-        is optimised (:func:`~pfslam.posegraph.optimize`, at most ``loop_graph_iters`` iterations) when a
+        is optimised (:func:`~pfslam.backend.posegraph.optimize`, at most ``loop_graph_iters`` iterations) when a
         new loop edge disagrees with the current poses by more than ``loop_trigger_mahalanobis``, at most
         once every ``loop_optimize_every`` nodes, and once at the end; loop edges left with a
         Mahalanobis error above ``loop_prune_mahalanobis`` are dropped and the graph optimised again.
@@ -397,7 +397,7 @@ PROFILES["scanmatch"] = SlamConfig(
     match_map="hits",
 )
 # the Freiburg benchmark (issue 4): the same, one configuration for all three logs, plus (measured with
-# python -m pfslam.ablation, each switched off alone):
+# python -m pfslam.eval.ablation, each switched off alone):
 PROFILES["benchmark"] = PROFILES["scanmatch"].with_(
     # the odometry is ~0.1 s ahead of the scans on FR079 and MIT CSAIL, on time on Intel: estimated from a
     # first run over 600 scans (-0.13 / -0.10 / 0.00 s)
@@ -673,7 +673,7 @@ def estimate_odometry_offset(log: ScanLog, cfg: SlamConfig) -> float:
 
     Runs ``cfg`` without the offset and without loop closure on the first ``cfg.odom_time_offset_scans``
     scans, and returns the offset in −0.3 … 0.3 s that best explains its update poses' heading changes
-    (:func:`~pfslam.timeoffset.estimate_time_offset`); 0 with fewer than 10 updates.
+    (:func:`~pfslam.frontend.timeoffset.estimate_time_offset`); 0 with fewer than 10 updates.
     """
     prefix = log.slice(0, min(len(log), cfg.odom_time_offset_scans))
     first = run(prefix, cfg.with_(odom_time_offset_s=None, loop_closure=False))

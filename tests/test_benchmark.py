@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from pfslam.benchmark import load_log, odometry_baseline, score_log
+from pfslam.eval.benchmark import load_log, odometry_baseline, score_log
 
 
 def test_load_log_refuses_unknown_suffix(tmp_path: Path) -> None:

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from pfslam.benchmark import load_log
+from pfslam.eval.benchmark import load_log
 from pfslam.slam import PROFILES, estimate_odometry_offset
 
 
@@ -21,8 +21,8 @@ def test_the_odometry_time_offset_of_each_log(freiburg_dir: Path, name: str, off
 
 @pytest.mark.slow
 def test_mit_killian_maps_with_the_benchmark_profile(freiburg_dir: Path, tmp_path: Path) -> None:
-    """The first 300 scans (the whole log maps in about 520 s: ``python -m pfslam.benchmark --map mit-killian``)."""
-    from pfslam.benchmark import MAP_ONLY_LOGS, map_log
+    """The first 300 scans (the whole log maps in about 520 s: ``python -m pfslam.eval.benchmark --map mit-killian``)."""
+    from pfslam.eval.benchmark import MAP_ONLY_LOGS, map_log
 
     log_file, options = MAP_ONLY_LOGS["mit-killian"]
     assert options == {"range_max_m": 51.0}  # its "no return" is written as ~51.1 m

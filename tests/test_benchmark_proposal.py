@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from pfslam.benchmark import TARGETS_M, score_log
+from pfslam.eval.benchmark import TARGETS_M, score_log
 from pfslam.slam import PROFILES
 
 

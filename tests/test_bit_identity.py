@@ -33,7 +33,7 @@ def _log(name: str, data_root: Path | None = None):  # type: ignore[no-untyped-d
         simulate("data_0", sim_dir)
         log, _ = load_dataset(sim_dir, "data_0")
         return log.slice(0, DATA_0_SCANS)
-    from pfslam.benchmark import load_log
+    from pfslam.eval.benchmark import load_log
 
     assert data_root is not None
     return load_log(data_root / "mit-csail.orig.bag")

@@ -15,7 +15,7 @@ import nbformat
 import pytest
 import yaml
 
-from pfslam import report
+from pfslam.report import driver as report, outputs
 
 REPO = Path(__file__).resolve().parent.parent
 BOOK = REPO / "book"
@@ -93,9 +93,9 @@ def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
     for k, ds in enumerate(["data_0", "data_1"]):
         run = tmp_path / ds
         fig, ax = plt.subplots()
-        report.save_figure(fig, "final_map", run)
+        outputs.save_figure(fig, "final_map", run)
         plt.close(fig)
-        report.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
+        outputs.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
         runs[ds] = {"07_filter": run}
     report.write_report_pages(layout, runs)
     summary = (layout.generated / "report" / "index.md").read_text()
@@ -213,17 +213,17 @@ def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> 
     runs: dict[str, dict[str, Path]] = {"data_0": {}, "intel": {}}
     for k, v in enumerate(variants):
         run = tmp_path / v
-        report.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
-        report.record_metric("map_f1", 0.5 + 0.1 * k, run)
-        report.record_metric("wall_s", 10.0 + k, run, reproducible=False)
+        outputs.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
+        outputs.record_metric("map_f1", 0.5 + 0.1 * k, run)
+        outputs.record_metric("wall_s", 10.0 + k, run, reproducible=False)
         runs["data_0"][f"07_full_filter--{v}"] = run
     bench = tmp_path / "intel-whole"
     for key, value in [("benchmark_relations_trans_mean_m", 0.0412), ("benchmark_relations_trans_std_m", 0.0511),
                        ("benchmark_relations_rot_mean_deg", 0.85), ("benchmark_relations_rot_std_deg", 1.24),
                        ("benchmark_relations_used", 2984), ("odometry_trans_mean_m", 7.378), ("odometry_trans_std_m", 14.345),
                        ("odometry_relations_used", 2984)]:
-        report.record_metric(key, value, bench)
-    report.record_metric("benchmark_realtime_factor", 34.0, bench, reproducible=False)
+        outputs.record_metric(key, value, bench)
+    outputs.record_metric("benchmark_realtime_factor", 34.0, bench, reproducible=False)
     runs["intel"]["08_benchmark--whole"] = bench
     report.write_report_pages(report.Layout(repo), runs)
     summary = (repo / "book" / "_generated" / "report" / "index.md").read_text()

@@ -151,7 +151,7 @@ def test_index_and_search(browser: Any) -> None:
 
 def test_every_chapter_has_a_page() -> None:
     """Every chapter in _toc.yml was built (the parametrized tests above cover what was built)."""
-    from pfslam.report import toc_chapters
+    from pfslam.report.driver import toc_chapters
 
     _need(HTML.exists(), "the book is not built (run `make book`)")
     built = {p.stem for p in _pages()}

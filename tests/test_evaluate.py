@@ -6,7 +6,7 @@ import pytest
 
 import argparse
 
-from pfslam.evaluate import add_arguments, evaluate_files, json_safe, main
+from pfslam.eval.evaluate import add_arguments, evaluate_files, json_safe, main
 from pfslam.export import write_tum
 
 

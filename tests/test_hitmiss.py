@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pfslam.bench import synthetic_log
+from pfslam.eval.bench import synthetic_log
 from pfslam.grid import GridSpec
-from pfslam.hitmiss import HitMissCounts, trace_misses
+from pfslam.frontend.hitmiss import HitMissCounts, trace_misses
 from pfslam.slam import PROFILES, SlamConfig, run
 
 

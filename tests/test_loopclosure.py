@@ -7,7 +7,7 @@ import pytest
 
 from pfslam.geometry import se2_compose, se2_inverse
 from pfslam.grid import GridSpec
-from pfslam.loopclosure import (
+from pfslam.backend.loopclosure import (
     candidate_submaps,
     compose_at_scans,
     correlative_search,
@@ -18,7 +18,7 @@ from pfslam.loopclosure import (
     submap_field,
     submap_points,
 )
-from pfslam.scanmatch import field_floor
+from pfslam.frontend.scanmatch import field_floor
 
 RES, SIGMA, DMAX = 0.05, 0.05, 0.3
 FLOOR = field_floor(SIGMA, DMAX)

@@ -5,7 +5,7 @@ import pytest
 
 from pfslam.geometry import se2_compose, se2_relative, wrap_angle
 from pfslam.grid import GridSpec
-from pfslam.metrics import (
+from pfslam.eval.metrics import (
     Relations,
     align_se2,
     apply_se2,

@@ -1,10 +1,10 @@
 """Chapter notebooks: clean sources, and executions that reproduce the committed reference figures.
 
-Each chapter saves named figures and metrics (``pfslam.report.save_figure`` / ``record_metric``).
+Each chapter saves named figures and metrics (``pfslam.outputs.save_figure`` / ``record_metric``).
 The reproduction test executes every chapter with papermill (or reuses the execution of the
 ``make book`` that ``make test`` runs first, when it was made from exactly the current sources) and
 compares each figure with ``tests/references/<chapter>/<name>.png`` (RMS tolerance
-``pfslam.report.FIGURE_RMS_TOL``, fixed DPI, Agg, matplotlib's bundled DejaVu fonts) and each metric
+``pfslam.report.driver.FIGURE_RMS_TOL``, fixed DPI, Agg, matplotlib's bundled DejaVu fonts) and each metric
 with ``tests/references/<chapter>/metrics.json`` (each entry states its tolerance). A difference
 fails with the path of a diff image. ``make references`` regenerates the references on purpose.
 """
@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt
 import nbformat
 import pytest
 
-from pfslam import report
+from pfslam.report import driver as report, outputs
 
 REPO = Path(__file__).resolve().parent.parent
 LAYOUT = report.Layout(REPO)
@@ -94,9 +94,9 @@ def reference_and_run(tmp_path: Path) -> tuple[Path, Path]:
     ref_run, new_run = tmp_path / "ref_run", tmp_path / "new_run"
     for d in (ref_run, new_run):
         fig = _figure(0.0)
-        report.save_figure(fig, "curve", d)
+        outputs.save_figure(fig, "curve", d)
         plt.close(fig)
-        report.record_metric("ate_rmse_m", 0.125, d)
+        outputs.record_metric("ate_rmse_m", 0.125, d)
     ref = tmp_path / "references" / "chapter"
     report.write_references(ref_run, ref)
     return ref, new_run
@@ -111,7 +111,7 @@ def test_identical_run_matches(reference_and_run: tuple[Path, Path]) -> None:
 def test_changed_figure_is_caught_with_a_diff_image(reference_and_run: tuple[Path, Path]) -> None:
     ref, run = reference_and_run
     fig = _figure(0.5)  # the peak moves: a real change of the figure
-    report.save_figure(fig, "curve", run)
+    outputs.save_figure(fig, "curve", run)
     plt.close(fig)
     problems = report.compare_run(run, ref)
     assert len(problems) == 1 and "diff image:" in problems[0], problems
@@ -122,8 +122,8 @@ def test_changed_figure_is_caught_with_a_diff_image(reference_and_run: tuple[Pat
 def test_resized_missing_and_extra_figures_are_caught(reference_and_run: tuple[Path, Path]) -> None:
     ref, run = reference_and_run
     fig, _ = plt.subplots(figsize=(4, 2))
-    report.save_figure(fig, "curve", run)
-    report.save_figure(fig, "extra", run)
+    outputs.save_figure(fig, "curve", run)
+    outputs.save_figure(fig, "extra", run)
     plt.close(fig)
     problems = report.compare_run(run, ref)
     assert any("curve" in p and "differs" in p for p in problems), problems
@@ -137,9 +137,9 @@ def test_changed_metric_is_caught_within_its_stated_tolerance(reference_and_run:
     doc = json.loads((ref / "metrics.json").read_text())
     doc["ate_rmse_m"].update(rtol=0.0, atol=0.01)  # a stated tolerance, kept by write_references
     (ref / "metrics.json").write_text(json.dumps(doc))
-    report.record_metric("ate_rmse_m", 0.130, run)
+    outputs.record_metric("ate_rmse_m", 0.130, run)
     assert report.compare_run(run, ref) == []
-    report.record_metric("ate_rmse_m", 0.140, run)
+    outputs.record_metric("ate_rmse_m", 0.140, run)
     (problem,) = report.compare_run(run, ref)
     assert "ate_rmse_m" in problem and "0.14" in problem
     report.write_references(run, ref)
@@ -147,15 +147,15 @@ def test_changed_metric_is_caught_within_its_stated_tolerance(reference_and_run:
 
 
 def test_recording_is_off_without_an_output_folder(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv(report.REPORT_DIR_ENV, raising=False)
+    monkeypatch.delenv(outputs.REPORT_DIR_ENV, raising=False)
     fig = _figure(0.0)
-    assert report.save_figure(fig, "curve") is None
+    assert outputs.save_figure(fig, "curve") is None
     plt.close(fig)
-    assert report.record_metric("x", 1.0) is None
+    assert outputs.record_metric("x", 1.0) is None
     with pytest.raises(ValueError, match="lower-case"):
-        report.record_metric("Bad Name", 1.0)
+        outputs.record_metric("Bad Name", 1.0)
     with pytest.raises(ValueError, match="finite"):
-        report.record_metric("x", float("nan"))
+        outputs.record_metric("x", float("nan"))
 
 
 def test_saved_figures_are_byte_identical(tmp_path: Path) -> None:
@@ -163,7 +163,7 @@ def test_saved_figures_are_byte_identical(tmp_path: Path) -> None:
     paths = []
     for d in ("a", "b"):
         fig = _figure(0.0)
-        paths.append(report.save_figure(fig, "curve", tmp_path / d))
+        paths.append(outputs.save_figure(fig, "curve", tmp_path / d))
         plt.close(fig)
     assert paths[0] is not None and paths[1] is not None
     assert paths[0].read_bytes() == paths[1].read_bytes()
@@ -192,7 +192,7 @@ def test_execute_injects_parameters_and_keeps_widget_state(tmp_path: Path) -> No
     executed = nbformat.read(out, as_version=4)
     state = executed.metadata["widgets"]["application/vnd.jupyter.widget-state+json"]["state"]
     assert any(m["model_name"] == "IntSliderModel" and m["state"]["value"] == 3 for m in state.values())
-    assert report.load_metrics(tmp_path / "rep") == {"k": 3.0}
+    assert outputs.load_metrics(tmp_path / "rep") == {"k": 3.0}
     assert (tmp_path / "rep" / "figures" / "line.png").exists()
     kinds = [o.get("data", {}).keys() for c in executed.cells if c.cell_type == "code" for o in c.outputs]
     assert any("image/png" in k for k in kinds), "the inline backend shows the figure in the notebook"
@@ -200,9 +200,9 @@ def test_execute_injects_parameters_and_keeps_widget_state(tmp_path: Path) -> No
 
 def test_measurements_are_recorded_but_never_compared(reference_and_run: tuple[Path, Path]) -> None:
     ref, run = reference_and_run
-    report.record_metric("wall_s", 12.3, run, reproducible=False)
-    assert report.load_metrics(run, "measurements.json") == {"wall_s": 12.3}
-    assert "wall_s" not in report.load_metrics(run)
+    outputs.record_metric("wall_s", 12.3, run, reproducible=False)
+    assert outputs.load_metrics(run, "measurements.json") == {"wall_s": 12.3}
+    assert "wall_s" not in outputs.load_metrics(run)
     assert report.compare_run(run, ref) == []
 
 

@@ -1,4 +1,4 @@
-"""The papermill engine of pfslam.report: explorers keep their saved output, and nothing is echoed."""
+"""The papermill engine of pfslam.report.driver: explorers keep their saved output, and nothing is echoed."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from types import SimpleNamespace
 import nbformat
 import pytest
 
-from pfslam.papermill_engine import ENGINE_NAME, RecordingNotebookClient, RecordingOutputWidget
-from pfslam.report import Chapter, execute
+from pfslam.report.papermill_engine import ENGINE_NAME, RecordingNotebookClient, RecordingOutputWidget
+from pfslam.report.driver import Chapter, execute
 
 
 class _Shell:

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from pfslam.ablation import Ablation, ablations, short, switched_off, switched_on
-from pfslam.benchmark import FREIBURG_LOGS
-from pfslam.metrics import Relations, relation_errors
+from pfslam.eval.ablation import Ablation, ablations, short, switched_off, switched_on
+from pfslam.eval.benchmark import FREIBURG_LOGS
+from pfslam.eval.metrics import Relations, relation_errors
 from pfslam.plotting import plot_ablation_bars, plot_relation, plot_relation_errors_vs_span, relation_scan_indices
-from pfslam.published import ODOMETRY_CHECK, PUBLISHED, published_rows
+from pfslam.eval.published import ODOMETRY_CHECK, PUBLISHED, published_rows
 from pfslam.slam import PROFILES, SlamConfig
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pfslam.geometry import se2_compose, se2_relative
-from pfslam.posegraph import edge_errors, edge_jacobians, optimize, robust_weights
+from pfslam.backend.posegraph import edge_errors, edge_jacobians, optimize, robust_weights
 
 
 def _square(side_nodes: int = 5, step_m: float = 1.0) -> np.ndarray:

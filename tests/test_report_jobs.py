@@ -1,4 +1,4 @@
-"""pfslam.report runs its executions in parallel: each job in its own process and kernel."""
+"""pfslam.report.driver runs its executions in parallel: each job in its own process and kernel."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from pfslam import report
+from pfslam.report import driver as report, outputs
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -38,7 +38,7 @@ def test_jobs_run_side_by_side_each_kernel_with_its_share_of_the_cores(tmp_path:
     logged: list[str] = []
     times = report.run_jobs(report.Layout(REPO), jobs, workers=2, log=logged.append)
     assert sorted(times) == ["a", "b"]
-    metrics = {d: report.load_metrics(tmp_path / d) for d in "ab"}
+    metrics = {d: outputs.load_metrics(tmp_path / d) for d in "ab"}
     cores = os.cpu_count() or 1
     assert {m["numba_threads"] for m in metrics.values()} == {max(1, cores // 2)}
     assert metrics["a"]["pid"] != metrics["b"]["pid"]

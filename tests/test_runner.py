@@ -11,7 +11,7 @@ from pfslam.geometry import se2_relative
 from pfslam.grid import GridSpec
 from pfslam.logs.log import ScanLog
 from pfslam.logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, THOR_RANGE_MIN_M, write_joint_mat, write_lidar_mat
-from pfslam.metrics import Relations
+from pfslam.eval.metrics import Relations
 from pfslam.robot import ThorHead
 from pfslam.runner import add_arguments, config_from_args, load_inputs, main, read_log, run_and_report, truth_for_scans
 from pfslam.sim.truth import Truth

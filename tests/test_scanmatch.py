@@ -8,7 +8,7 @@ import pytest
 from pfslam.geometry import se2_compose, se2_inverse
 from pfslam.grid import GridSpec
 from pfslam.robot import PlanarLaser
-from pfslam.scanmatch import (
+from pfslam.frontend.scanmatch import (
     field_floor,
     hit_points_body,
     likelihood_field,
@@ -146,7 +146,7 @@ def test_local_field_is_a_window_of_the_full_field(room: tuple[GridSpec, np.ndar
 
 
 def test_serial_and_parallel_kernels_agree(room: tuple[GridSpec, np.ndarray, np.ndarray]) -> None:
-    from pfslam import scanmatch
+    from pfslam.frontend import scanmatch
 
     grid, field, pts = room
     rng = np.random.default_rng(1)

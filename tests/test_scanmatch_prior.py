@@ -7,7 +7,7 @@ import pytest
 
 from pfslam.geometry import se2_compose, se2_inverse
 from pfslam.grid import GridSpec
-from pfslam.scanmatch import field_floor, likelihood_field, match_scan
+from pfslam.frontend.scanmatch import field_floor, likelihood_field, match_scan
 
 RES, SIGMA, DMAX = 0.05, 0.05, 0.3
 FLOOR = field_floor(SIGMA, DMAX)
@@ -47,7 +47,7 @@ def test_a_strong_prior_holds_the_guess_and_a_weak_one_lets_go(room) -> None:
     assert np.allclose(weak, plain, atol=0.01) and ll_weak == pytest.approx(ll_plain, rel=0.01)
     assert np.allclose(strong, guess, atol=1e-3) and ll_strong < ll_plain
     # the returned log-likelihood is the scan's alone, without the prior
-    from pfslam.scanmatch import scan_log_likelihood
+    from pfslam.frontend.scanmatch import scan_log_likelihood
 
     assert ll_strong == pytest.approx(scan_log_likelihood(strong[None], pts, field, grid, FLOOR)[0])
 

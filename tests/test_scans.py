@@ -3,7 +3,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pfslam.bench import synthetic_log
+from pfslam.eval.bench import synthetic_log
 from pfslam.geometry import se2_compose
 from pfslam.grid import GridSpec
 from pfslam.logs.log import ScanLog

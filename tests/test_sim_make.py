@@ -16,7 +16,7 @@ import scipy.io
 from pfslam.cli import main as cli_main
 from pfslam.data import DATA_ENV
 from pfslam.logs.thor import load_thor, read_joint_mat
-from pfslam.metrics import ate_rmse, dead_reckoning
+from pfslam.eval.metrics import ate_rmse, dead_reckoning
 from pfslam.sim.make import load_dataset, simulate
 from pfslam.sim.truth import Truth
 

@@ -7,7 +7,7 @@ import pytest
 
 from pfslam.data import dataset_index
 from pfslam.geometry import wrap_angle
-from pfslam.metrics import ate_rmse
+from pfslam.eval.metrics import ate_rmse
 from pfslam.sim.head import HEAD_STATS, synthetic_head_motion
 from pfslam.sim.make import lidar_stamps, odometry, true_walk
 from pfslam.sim.odometry import OdometryErrors, chain_steps, integrate_delta_pose, simulate_odometry

@@ -8,11 +8,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pfslam.bench import synthetic_log
+from pfslam.eval.bench import synthetic_log
 from pfslam.geometry import se2_compose
-from pfslam.metrics import ate_rmse
+from pfslam.eval.metrics import ate_rmse
 from pfslam.slam import PROFILES, SlamConfig, run
-from pfslam.timeoffset import shift_odometry
+from pfslam.frontend.timeoffset import shift_odometry
 
 
 @pytest.fixture(scope="module")

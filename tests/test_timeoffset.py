@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pfslam.timeoffset import estimate_time_offset, shift_odometry
+from pfslam.frontend.timeoffset import estimate_time_offset, shift_odometry
 
 
 def test_shift_round_trip_and_clamping() -> None:

@@ -40,7 +40,7 @@ from ..geometry import rot_z, se2_compose, se2_inverse, transform
 from ..logs.joints import joints_at
 from ..logs.log import ScanLog
 from ..logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, load_thor, read_joint_mat, write_joint_mat, write_lidar_mat
-from ..metrics import ate_rmse
+from ..eval.metrics import ate_rmse
 from ..robot import ThorHead
 from .head import synthetic_head_motion
 from .lidar import LidarNoise, SegmentGrid, cast_scans, mark_wall_hits, measure

@@ -35,7 +35,7 @@ class Published(NamedTuple):
     rot_std_deg: float | None = None
 
 
-#: ``PUBLISHED[log][system]`` for the logs that pfslam scores (``pfslam.benchmark.FREIBURG_LOGS``).
+#: ``PUBLISHED[log][system]`` for the logs that pfslam scores (``pfslam.eval.benchmark.FREIBURG_LOGS``).
 PUBLISHED: dict[str, dict[str, Published]] = {
     "intel": {
         "scan matching": Published(0.220, 0.296),

@@ -16,7 +16,7 @@ import math
 import sys
 from pathlib import Path
 
-from .export import read_tum
+from ..export import read_tum
 from .metrics import read_relations, relation_errors
 
 

@@ -1,5 +1,5 @@
-"""The pose graph of a SLAM run and its loop closures: thin state over :mod:`pfslam.posegraph` and
-:mod:`pfslam.loopclosure`, driven by :func:`pfslam.slam.run` when ``SlamConfig.loop_closure`` is on.
+"""The pose graph of a SLAM run and its loop closures: thin state over :mod:`pfslam.backend.posegraph` and
+:mod:`pfslam.backend.loopclosure`, driven by :func:`pfslam.slam.run` when ``SlamConfig.loop_closure`` is on.
 
 :class:`GraphMapper` holds the nodes (update poses, with their scans' end points in the body frame),
 the odometry edges between consecutive nodes, the submaps (runs of ``loop_submap_nodes`` consecutive
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .geometry import se2_compose, se2_relative
+from ..geometry import se2_compose, se2_relative
 from .loopclosure import (
     anisotropic_information,
     candidate_submaps,
@@ -29,7 +29,7 @@ from .loopclosure import (
     submap_field,
     submap_points,
 )
-from .scanmatch import field_floor
+from ..frontend.scanmatch import field_floor
 from .posegraph import edge_errors, optimize, path_variance
 
 F64 = NDArray[np.float64]

@@ -35,8 +35,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .grid import GridSpec
-from .robot import Robot
+from ..grid import GridSpec
+from ..robot import Robot
 
 F64 = NDArray[np.float64]
 F32 = NDArray[np.float32]

@@ -1,4 +1,4 @@
-"""A papermill engine that cannot deadlock on ipywidgets explorers (used by :mod:`pfslam.report`).
+"""A papermill engine that cannot deadlock on ipywidgets explorers (used by :mod:`pfslam.report.driver`).
 
 papermill executes a notebook through nbclient, which plays the front end of every ``Output`` widget:
 when a cell displays into one (``ipywidgets.interact`` does, for each explorer), nbclient keeps the

@@ -30,7 +30,7 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from .geometry import wrap_angle
+from ..geometry import wrap_angle
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]

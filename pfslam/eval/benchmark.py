@@ -1,14 +1,14 @@
 """Score SLAM on the Freiburg benchmark logs: the relation metric of Kümmerle et al. (2009), and odometry alone.
 
 :func:`score_log` runs :func:`pfslam.slam.run` on a log and scores its per-scan poses with
-:func:`pfslam.metrics.relation_errors`; :func:`odometry_baseline` scores the odometry pose at each scan
+:func:`pfslam.eval.metrics.relation_errors`; :func:`odometry_baseline` scores the odometry pose at each scan
 (the ``/odom`` pose linearly interpolated at the scan stamps, yaw unwrapped), the check the data's README
 gives for a metric implementation: Intel 7.38 ± 14.35 m, FR079 6.50 ± 13.66 m, MIT CSAIL 1.68 ± 5.29 m.
 
 From the command line (``PFSLAM_DATA_DIR`` set)::
 
-    python -m pfslam.benchmark --profile study --logs intel fr079 mit-csail [--max-scans 2000] [--particles 30]
-    python -m pfslam.benchmark --profile benchmark --map mit-killian --out /tmp/killian   # map only
+    python -m pfslam.eval.benchmark --profile study --logs intel fr079 mit-csail [--max-scans 2000] [--particles 30]
+    python -m pfslam.eval.benchmark --profile benchmark --map mit-killian --out /tmp/killian   # map only
 
 MIT Killian (:data:`MAP_ONLY_LOGS`) has synthetic stamps, so it is mapped, not scored: :func:`map_log`
 runs it and writes ``map.png`` (the map with the track) and ``map.json`` (scans, wall time, map size).
@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .logs.log import ScanLog
+from ..logs.log import ScanLog
 
 #: The scored Freiburg logs: name -> (log file, relations file) under ``<data dir>/freiburg``.
 FREIBURG_LOGS: dict[str, tuple[str, str]] = {
@@ -54,11 +54,11 @@ def load_log(path: str | os.PathLike[str], angle_convention: str | None = None, 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".clf":
-        from .logs.carmen import read_clf
+        from ..logs.carmen import read_clf
 
         return read_clf(path) if angle_convention is None else read_clf(path, angle_convention=angle_convention)
     if suffix == ".bag":
-        from .logs.rosbag import read_bag
+        from ..logs.rosbag import read_bag
 
         return read_bag(path, angle_convention=angle_convention, range_max_m=range_max_m)
     raise ValueError(f"{path}: unknown log type {suffix!r}; expected .clf or .bag")
@@ -80,7 +80,7 @@ def odometry_baseline(
     Returns
     -------
     dict
-        :meth:`pfslam.metrics.RelationErrors.summary` keys (``relations_trans_mean_m`` ...), plus
+        :meth:`pfslam.eval.metrics.RelationErrors.summary` keys (``relations_trans_mean_m`` ...), plus
         ``log``, ``scans``, ``data_s``.
     """
     log = load_log(log_path, angle_convention)
@@ -117,7 +117,7 @@ def score_log(
         ``relations_missing``), plus ``log``, ``scans``, ``data_s`` (seconds of data run), ``wall_s``
         (the run alone, without reading the log), ``realtime_factor`` = ``data_s / wall_s``.
     """
-    from .slam import SlamConfig, run
+    from ..slam import SlamConfig, run
 
     cfg = SlamConfig() if config is None else config
     log = load_log(log_path, angle_convention)
@@ -154,8 +154,8 @@ def map_log(
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from .plotting import plot_slam_map
-    from .slam import run
+    from ..plotting import plot_slam_map
+    from ..slam import run
 
     log = load_log(log_path, range_max_m=range_max_m)
     if max_scans is not None:
@@ -181,7 +181,7 @@ def map_log(
 
 
 def _freiburg_paths(name: str, data_dir: str | None) -> tuple[Path, Path]:
-    from .data import data_dir as find_data_dir
+    from ..data import data_dir as find_data_dir
 
     root = find_data_dir(data_dir)
     if root is None:
@@ -191,8 +191,8 @@ def _freiburg_paths(name: str, data_dir: str | None) -> tuple[Path, Path]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m pfslam.benchmark``: one JSON line per log."""
-    p = argparse.ArgumentParser(prog="python -m pfslam.benchmark", description=__doc__.splitlines()[0])
+    """``python -m pfslam.eval.benchmark``: one JSON line per log."""
+    p = argparse.ArgumentParser(prog="python -m pfslam.eval.benchmark", description=__doc__.splitlines()[0])
     p.add_argument("--logs", nargs="+", default=list(FREIBURG_LOGS), choices=list(FREIBURG_LOGS))
     p.add_argument("--profile", default=None, help="a pfslam.slam.PROFILES name; omit for odometry alone")
     p.add_argument("--particles", type=int, default=None)
@@ -204,8 +204,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", default="benchmark-map", help="output folder of --map")
     args = p.parse_args(argv)
     if args.map is not None:
-        from .data import data_dir as find_data_dir
-        from .slam import PROFILES
+        from ..data import data_dir as find_data_dir
+        from ..slam import PROFILES
 
         root = find_data_dir(args.data_dir)
         if root is None:
@@ -219,7 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.profile is None:
             row = odometry_baseline(log_path, rel_path, args.angle_convention)
         else:
-            from .slam import PROFILES
+            from ..slam import PROFILES
 
             cfg = PROFILES[args.profile]
             if args.particles is not None:

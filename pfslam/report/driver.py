@@ -56,11 +56,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-REPORT_DIR_ENV = "PFSLAM_REPORT_DIR"
-"""Environment variable naming the folder where :func:`save_figure` and :func:`record_metric` write."""
+from .outputs import _NAME, REPORT_DIR_ENV, load_metrics
 
-FIGURE_DPI = 72
-"""Fixed resolution of saved figures, so that the same figure gives the same pixels everywhere."""
 
 FIGURE_RMS_TOL = 2.0
 """Default tolerance of the figure comparison: RMS of the pixel difference, on a 0–255 scale."""
@@ -71,96 +68,9 @@ METRIC_ATOL = 1e-9
 
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 
-_NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
 
 REPO = Path(__file__).resolve().parent.parent
 """The repository (for the command line; functions take explicit paths)."""
-
-
-# ----------------------------------------------------------------------------------------------------
-# In the notebooks: figures and metrics
-
-
-def output_dir() -> Path | None:
-    """The folder given by ``$PFSLAM_REPORT_DIR``, or ``None`` when unset (nothing is recorded)."""
-    value = os.environ.get(REPORT_DIR_ENV)
-    return Path(value) if value else None
-
-
-def _check_name(name: str) -> str:
-    if not _NAME.match(name):
-        raise ValueError(f"figure and metric names are lower-case [a-z0-9_-], got {name!r}")
-    return name
-
-
-def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
-    """Save a matplotlib figure as ``<out>/figures/<name>.png`` at :data:`FIGURE_DPI`.
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-    name : str
-        Lower-case ``[a-z0-9_-]``; unique within a chapter (the reference image is ``<name>.png``).
-    out_dir : path, optional
-        Folder to write into; default ``$PFSLAM_REPORT_DIR``. When neither is set nothing is written.
-
-    Returns
-    -------
-    Path or None
-        The PNG written, or ``None`` when there is no output folder.
-    """
-    _check_name(name)
-    root = Path(out_dir) if out_dir is not None else output_dir()
-    if root is None:
-        return None
-    path = root / "figures" / f"{name}.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # no Software/date metadata: the same figure gives the same bytes
-    fig.savefig(path, dpi=FIGURE_DPI, format="png", metadata={"Software": None})
-    return path
-
-
-def record_metric(name: str, value: float, out_dir: str | os.PathLike[str] | None = None, reproducible: bool = True) -> Path | None:
-    """Record one finite number as ``metrics.json[name]`` in ``<out>`` (default ``$PFSLAM_REPORT_DIR``).
-
-    ``reproducible=False`` (wall time, real-time factor) records into ``measurements.json`` instead:
-    shown in the report's tables, never compared with references.
-    Returns the JSON file written, or ``None`` when there is no output folder.
-
-    >>> import tempfile
-    >>> d = tempfile.mkdtemp()
-    >>> _ = record_metric("neff", 12.5, d); _ = record_metric("n", 3, d)
-    >>> load_metrics(d)
-    {'n': 3.0, 'neff': 12.5}
-    """
-    _check_name(name)
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"metric {name!r} must be finite, got {value!r}")
-    root = Path(out_dir) if out_dir is not None else output_dir()
-    if root is None:
-        return None
-    root.mkdir(parents=True, exist_ok=True)
-    file_name = "metrics.json" if reproducible else "measurements.json"
-    metrics = load_metrics(root, file_name)
-    metrics[name] = v
-    path = root / file_name
-    path.write_text(json.dumps(dict(sorted(metrics.items())), indent=2) + "\n")
-    return path
-
-
-def load_metrics(out_dir: str | os.PathLike[str], file_name: str = "metrics.json") -> dict[str, float]:
-    """The metrics recorded in ``<out_dir>/metrics.json`` (empty when there is none).
-
-    ``file_name="measurements.json"`` gives the ones recorded with ``reproducible=False``.
-    """
-    path = Path(out_dir) / file_name
-    if not path.exists():
-        return {}
-    doc = json.loads(path.read_text())
-    if not isinstance(doc, dict):
-        raise ValueError(f"{path}: expected a JSON object of name: number")
-    return {str(k): float(v) for k, v in sorted(doc.items())}
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -218,7 +128,7 @@ def load_metric_references(path: str | os.PathLike[str]) -> dict[str, MetricRefe
 def compare_run(run_dir: str | os.PathLike[str], reference_dir: str | os.PathLike[str], tol: float = FIGURE_RMS_TOL) -> list[str]:
     """Every difference between one execution's figures/metrics and its references (empty: all match).
 
-    ``run_dir`` holds ``figures/*.png`` and ``metrics.json`` as written by :func:`save_figure` and
+    ``run_dir`` holds ``figures/*.png`` and ``metrics.json`` as written by :func:`~pfslam.report.outputs.save_figure` and
     :func:`record_metric`; ``reference_dir`` holds the same names plus tolerances in ``metrics.json``.
     Missing and extra figures or metrics are differences too.
     """
@@ -444,7 +354,7 @@ def source_digest(layout: Layout, chapter: Chapter, parameters: Mapping[str, Any
     for f in sorted(package.rglob("*")):
         if f.is_file() and f.suffix in {".py", ".json"} and "__pycache__" not in f.parts:
             h.update(str(f.relative_to(package)).encode() + b"\0" + f.read_bytes())
-    from .data import data_dir
+    from ..data import data_dir
 
     h.update(json.dumps([str(data_dir()), os.environ.get("PFSLAM_SIM_DIR"), dict(parameters or {})], sort_keys=True).encode())
     return h.hexdigest()
@@ -461,7 +371,7 @@ def fresh_execution(layout: Layout, chapter: Chapter) -> Path | None:
 
 def _missing_data(chapter: Chapter) -> Path | None:
     """The absent data folder a chapter needs, or ``None`` when it can run."""
-    from .data import data_dir
+    from ..data import data_dir
 
     if chapter.requires_data is None:
         return None
@@ -762,13 +672,13 @@ def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | 
 
 
 def _full_filter_summary(rows: Mapping[tuple[str, str], Mapping[str, float]], chapter: Chapter) -> list[str]:
-    from .report_summary import full_filter_tables
+    from .summary import full_filter_tables
 
     return full_filter_tables(rows, chapter.report_variants)
 
 
 def _benchmark_summary(rows: Mapping[tuple[str, str], Mapping[str, float]], chapter: Chapter) -> list[str]:
-    from .report_summary import benchmark_table
+    from .summary import benchmark_table
 
     return benchmark_table(rows)
 

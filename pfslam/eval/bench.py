@@ -32,10 +32,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .geometry import se2_compose, se2_relative
-from .grid import GridSpec
-from .logs.log import ScanLog
-from .robot import PlanarLaser
+from ..geometry import se2_compose, se2_relative
+from ..grid import GridSpec
+from ..logs.log import ScanLog
+from ..robot import PlanarLaser
 
 F64 = NDArray[np.float64]
 
@@ -169,7 +169,7 @@ def _median_time(fn: Callable[[], object], repeats: int, clock: Callable[[], flo
 
 def kernel_inputs(particles: int = 2000, beams: int = 1081, seed: int = 0) -> tuple[F64, F64, NDArray[np.uint8], GridSpec]:
     """Realistic inputs for the kernel: ``(points_body (B,2), poses (N,3), occupied (801,801), spec)``."""
-    from .likelihood import padded_map
+    from ..likelihood import padded_map
 
     rng = np.random.default_rng(seed)
     spec = GridSpec.centred(0.05, 20.0)
@@ -191,8 +191,8 @@ def kernel_inputs(particles: int = 2000, beams: int = 1081, seed: int = 0) -> tu
 
 def bench(repeats: int = 7, e2e_scans: int = 800, particles: int = 2000) -> dict:
     """Run the benchmarks and return the figures (see the module docstring)."""
-    from .likelihood import map_correlation, map_correlation_reference, padded_map
-    from .slam import SlamConfig, run
+    from ..likelihood import map_correlation, map_correlation_reference, padded_map
+    from ..slam import SlamConfig, run
 
     pts, poses, occ, spec = kernel_inputs(particles)
     flat = padded_map(occ, spec)

@@ -1,6 +1,6 @@
 """The report's summary tables, built from the runs' ``metrics.json`` and ``measurements.json``.
 
-:func:`pfslam.report.write_report_pages` calls these for the chapters whose runs deserve a table of
+:func:`pfslam.report.driver.write_report_pages` calls these for the chapters whose runs deserve a table of
 their own: every full-filter run (chapter 7) with the study's 1200 vs 2000 particle comparison, and
 every benchmark run (chapter 8) beside the published systems. Each function takes
 ``{(dataset, variant): metrics}`` (measurements merged in) and returns Markdown lines; a number that a
@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from .published import PUBLISHED
+from ..eval.published import PUBLISHED
 
 Runs = Mapping[tuple[str, str], Mapping[str, float]]
 """``{(dataset, variant): {metric: value}}``."""

@@ -2,7 +2,7 @@
 
 A *submap* is the end points of a run of consecutive nodes (update poses) expressed in the frame of one
 of them, its *anchor*, and rasterised into a likelihood field (:func:`submap_field`, the field of
-:mod:`pfslam.scanmatch`). A loop closure matches the scan of the current node against an old submap:
+:mod:`pfslam.frontend.scanmatch`). A loop closure matches the scan of the current node against an old submap:
 
 * :func:`correlative_search` — the best pose of a scan on a window of poses around a guess, exact over
   a lattice of whole-cell translations (``±window_xy_m``) and yaw steps (``±window_yaw_rad``), each end
@@ -12,13 +12,13 @@ of them, its *anchor*, and rasterised into a likelihood field (:func:`submap_fie
   blocks are opened best bound first until no bound beats the best score found. The result equals the
   exhaustive search of :func:`correlative_search_reference` (same best score; ties may pick another
   pose of equal score). Numba, serial.
-* :func:`match_submap` — that search, then the hill climb of :func:`pfslam.scanmatch.refine_poses`
+* :func:`match_submap` — that search, then the hill climb of :func:`pfslam.frontend.scanmatch.refine_poses`
   (bilinear field, below a cell), and a score normalised to ``[0, 1]``: ``1 − ll / (B · floor)``,
   1 when every end point lies on an occupied cell, 0 when all read the floor.
 * :func:`candidate_submaps` — which old submaps are near enough to try.
 
 The loop of :func:`pfslam.slam.run` accepts a closure when the normalised score reaches a threshold,
-adds it to the pose graph (:mod:`pfslam.posegraph`) as a robust edge, and optimises.
+adds it to the pose graph (:mod:`pfslam.backend.posegraph`) as a robust edge, and optimises.
 """
 
 from __future__ import annotations
@@ -29,9 +29,9 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .geometry import se2_compose
-from .grid import GridSpec
-from .scanmatch import field_floor, likelihood_field, refine_poses, scan_log_likelihood
+from ..geometry import se2_compose
+from ..grid import GridSpec
+from ..frontend.scanmatch import field_floor, likelihood_field, refine_poses, scan_log_likelihood
 
 F64 = NDArray[np.float64]
 F32 = NDArray[np.float32]
@@ -87,7 +87,7 @@ def submap_field(
     points_xy_m : (P, 2) array_like of float
         End points in the submap frame (:func:`submap_points`), at least one.
     resolution_m, sigma_m, max_dist_m : float
-        Cell size and the field of :func:`pfslam.scanmatch.likelihood_field`.
+        Cell size and the field of :func:`pfslam.frontend.scanmatch.likelihood_field`.
     margin_m : float
         Free border around the points (so that a scan matched near the edge still reads the field).
 
@@ -258,7 +258,7 @@ def correlative_search(
         Likelihood field placed by ``grid`` (e.g. :func:`submap_field`).
     grid : GridSpec
     floor : float
-        What an end point off the field reads (:func:`pfslam.scanmatch.field_floor`).
+        What an end point off the field reads (:func:`pfslam.frontend.scanmatch.field_floor`).
     points_body : (B, 2) array_like of float
         End points in the body frame.
     guess : (3,) array_like of float
@@ -347,14 +347,14 @@ def match_submap(
     window_xy_m, window_yaw_rad, yaw_step_rad, block
         :func:`correlative_search`.
     xy_step_m, yaw_step_climb_rad, n_halvings, max_iters
-        :func:`pfslam.scanmatch.refine_poses`.
+        :func:`pfslam.frontend.scanmatch.refine_poses`.
 
     Returns
     -------
     pose : (3,) ndarray of float64
         The scan's pose in the submap frame.
     log_likelihood : float
-        Bilinear scan log-likelihood there (:func:`pfslam.scanmatch.scan_log_likelihood`).
+        Bilinear scan log-likelihood there (:func:`pfslam.frontend.scanmatch.scan_log_likelihood`).
     score : float
         :func:`normalised_score` of it.
     """
@@ -376,7 +376,7 @@ def match_hessian(
     Parameters
     ----------
     field, grid, floor
-        As :func:`match_submap` (the field's floor: :func:`pfslam.scanmatch.field_floor`).
+        As :func:`match_submap` (the field's floor: :func:`pfslam.frontend.scanmatch.field_floor`).
     points_body : (B, 2) array_like of float
     pose : (3,) array_like of float
         ``[x_m, y_m, yaw_rad]`` in the field's frame, e.g. the result of :func:`match_submap`.
@@ -472,7 +472,7 @@ def closure_correction(anchor_pose: ArrayLike, node_pose: ArrayLike, z: ArrayLik
     >>> closure_correction([0, 0, 0], [1.0, 0.0, 0.0], [1.0, 0.5, 0.0]).round(6).tolist()
     [0.0, 0.5, 0.0]
     """
-    from .geometry import se2_inverse
+    from ..geometry import se2_inverse
 
     return se2_compose(se2_compose(anchor_pose, z), se2_inverse(node_pose))
 

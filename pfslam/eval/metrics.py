@@ -26,11 +26,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from .geometry import se2_compose, se2_relative, wrap_angle
-from .grid import GridSpec
+from ..geometry import se2_compose, se2_relative, wrap_angle
+from ..grid import GridSpec
 
 if TYPE_CHECKING:
-    from .logs.log import ScanLog
+    from ..logs.log import ScanLog
 
 F64 = NDArray[np.float64]
 

@@ -18,7 +18,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .grid import GridSpec
+from ..grid import GridSpec
 
 F64 = NDArray[np.float64]
 U16 = NDArray[np.uint16]

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .logs.log import ScanLog
+    from ..logs.log import ScanLog
     from .metrics import Relations
-    from .sim.truth import Truth
-    from .slam import SlamConfig, SlamResult
+    from ..sim.truth import Truth
+    from ..slam import SlamConfig, SlamResult
 
 #: Fields that are not part of a method (the seed only picks the random numbers).
 NOT_ABLATED = ("seed",)
@@ -125,7 +125,7 @@ def switched_off(target: Any, ablation: Ablation) -> Any:
 
 
 def _timed_run(log: ScanLog, config: SlamConfig) -> tuple[SlamResult, float, float]:
-    from .slam import run
+    from ..slam import run
 
     cpu0, wall0 = time.process_time(), time.perf_counter()
     result = run(log, config)
@@ -142,7 +142,7 @@ def score_simulated(log: ScanLog, truth: Truth, config: SlamConfig) -> dict[str,
         ``result`` (the :class:`~pfslam.slam.SlamResult`).
     """
     from .metrics import ate_rmse, map_scores
-    from .runner import truth_for_scans
+    from ..runner import truth_for_scans
 
     result, wall, cpu = _timed_run(log, config)
     true_pose = truth_for_scans(truth, result.stamps_s)
@@ -158,7 +158,7 @@ def score_relations(log: ScanLog, relations: Relations, config: SlamConfig) -> d
     Returns
     -------
     dict
-        The :meth:`~pfslam.metrics.RelationErrors.summary` keys (``relations_trans_mean_m`` ...), plus
+        The :meth:`~pfslam.eval.metrics.RelationErrors.summary` keys (``relations_trans_mean_m`` ...), plus
         ``wall_s``, ``cpu_s`` and ``result``.
     """
     from .metrics import relation_errors
@@ -255,13 +255,13 @@ TABLE_HEADER = ("| configuration | log | translation (m) | rotation (°) | relat
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m pfslam.ablation``: the benchmark's ablation table (Markdown) on the Freiburg logs."""
+    """``python -m pfslam.eval.ablation``: the benchmark's ablation table (Markdown) on the Freiburg logs."""
     import argparse
 
     from .benchmark import FREIBURG_LOGS
-    from .slam import PROFILES
+    from ..slam import PROFILES
 
-    p = argparse.ArgumentParser(prog="python -m pfslam.ablation", description=main.__doc__)
+    p = argparse.ArgumentParser(prog="python -m pfslam.eval.ablation", description=main.__doc__)
     p.add_argument("--logs", nargs="+", default=list(FREIBURG_LOGS), choices=list(FREIBURG_LOGS))
     p.add_argument("--profile", default="benchmark", help="the configuration ablated (a PROFILES name)")
     p.add_argument("--base", default="scanmatch", help="what its improvements are switched off to (a PROFILES name)")

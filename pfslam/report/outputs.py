@@ -1,0 +1,111 @@
+"""What a chapter records while it runs: its figures and its figures of merit.
+
+Inside a chapter::
+
+    from pfslam.report import save_figure, record_metric
+    save_figure(fig, "cumulative_weights")      # PNG at a fixed DPI, into $PFSLAM_REPORT_DIR/figures/
+    record_metric("neff_skewed", n_eff)         # into $PFSLAM_REPORT_DIR/metrics.json
+
+Both do nothing when ``$PFSLAM_REPORT_DIR`` is unset (a person exploring the notebook in Jupyter).
+:mod:`pfslam.report.driver` sets it for each execution and compares what was recorded with
+``tests/references/``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+REPORT_DIR_ENV = "PFSLAM_REPORT_DIR"
+"""Environment variable naming the folder where :func:`save_figure` and :func:`record_metric` write."""
+
+FIGURE_DPI = 72
+"""Fixed resolution of saved figures, so that the same figure gives the same pixels everywhere."""
+
+_NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")
+
+
+def output_dir() -> Path | None:
+    """The folder given by ``$PFSLAM_REPORT_DIR``, or ``None`` when unset (nothing is recorded)."""
+    value = os.environ.get(REPORT_DIR_ENV)
+    return Path(value) if value else None
+
+
+def _check_name(name: str) -> str:
+    if not _NAME.match(name):
+        raise ValueError(f"figure and metric names are lower-case [a-z0-9_-], got {name!r}")
+    return name
+
+
+def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
+    """Save a matplotlib figure as ``<out>/figures/<name>.png`` at :data:`FIGURE_DPI`.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    name : str
+        Lower-case ``[a-z0-9_-]``; unique within a chapter (the reference image is ``<name>.png``).
+    out_dir : path, optional
+        Folder to write into; default ``$PFSLAM_REPORT_DIR``. When neither is set nothing is written.
+
+    Returns
+    -------
+    Path or None
+        The PNG written, or ``None`` when there is no output folder.
+    """
+    _check_name(name)
+    root = Path(out_dir) if out_dir is not None else output_dir()
+    if root is None:
+        return None
+    path = root / "figures" / f"{name}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # no Software/date metadata: the same figure gives the same bytes
+    fig.savefig(path, dpi=FIGURE_DPI, format="png", metadata={"Software": None})
+    return path
+
+
+def record_metric(name: str, value: float, out_dir: str | os.PathLike[str] | None = None, reproducible: bool = True) -> Path | None:
+    """Record one finite number as ``metrics.json[name]`` in ``<out>`` (default ``$PFSLAM_REPORT_DIR``).
+
+    ``reproducible=False`` (wall time, real-time factor) records into ``measurements.json`` instead:
+    shown in the report's tables, never compared with references.
+    Returns the JSON file written, or ``None`` when there is no output folder.
+
+    >>> import tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> _ = record_metric("neff", 12.5, d); _ = record_metric("n", 3, d)
+    >>> load_metrics(d)
+    {'n': 3.0, 'neff': 12.5}
+    """
+    _check_name(name)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"metric {name!r} must be finite, got {value!r}")
+    root = Path(out_dir) if out_dir is not None else output_dir()
+    if root is None:
+        return None
+    root.mkdir(parents=True, exist_ok=True)
+    file_name = "metrics.json" if reproducible else "measurements.json"
+    metrics = load_metrics(root, file_name)
+    metrics[name] = v
+    path = root / file_name
+    path.write_text(json.dumps(dict(sorted(metrics.items())), indent=2) + "\n")
+    return path
+
+
+def load_metrics(out_dir: str | os.PathLike[str], file_name: str = "metrics.json") -> dict[str, float]:
+    """The metrics recorded in ``<out_dir>/metrics.json`` (empty when there is none).
+
+    ``file_name="measurements.json"`` gives the ones recorded with ``reproducible=False``.
+    """
+    path = Path(out_dir) / file_name
+    if not path.exists():
+        return {}
+    doc = json.loads(path.read_text())
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: expected a JSON object of name: number")
+    return {str(k): float(v) for k, v in sorted(doc.items())}
