@@ -8,6 +8,8 @@ coordinates to world coordinates.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -146,7 +148,11 @@ def body_to_map_xy(pose: ArrayLike, xy_m: ArrayLike) -> F64:
     xy = np.asarray(xy_m, dtype=np.float64)
     if xy.ndim == 0 or xy.shape[-1] != 2:
         raise ValueError(f"xy_m must have shape (..., 2), got {xy.shape}")
-    return se2_compose(p, np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1))[..., :2]
+    c, s = math.cos(p[2]), math.sin(p[2])
+    out = np.empty_like(xy)
+    out[..., 0] = p[0] + c * xy[..., 0] - s * xy[..., 1]
+    out[..., 1] = p[1] + s * xy[..., 0] + c * xy[..., 1]
+    return out
 
 
 def se2_to_matrix(pose: ArrayLike) -> F64:

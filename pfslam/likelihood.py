@@ -28,11 +28,17 @@ neither overflow nor leave every weight zero.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .grid import GridSpec
+
+if TYPE_CHECKING:
+    from .config import WeightingConfig
+    from .mapping import LogOddsMap
 
 F64 = NDArray[np.float64]
 F32 = NDArray[np.float32]
@@ -321,3 +327,25 @@ def weights_from_log(log_w: ArrayLike) -> F64:
     """Normalised weights ``(N,)`` from log-weights, summing to 1 exactly up to round-off."""
     w = np.exp(normalise_log_weights(log_w))
     return w / w.sum()
+
+
+class CorrelationWeights:
+    """The study's update, built from a :class:`~pfslam.config.WeightingConfig`: each particle's
+    log-weight grows by the map correlation of the scan at its pose over the temperature (with
+    ``search``, at the best offset around it, where the particle then moves).
+
+    ``weigh(poses, log_w, points_body, grid_map) -> (poses, log_w, best correlation)``.
+    """
+
+    def __init__(self, config: WeightingConfig) -> None:
+        self.config = config
+        self.offsets = None if config.search is None else offset_grid(*config.search)
+
+    def weigh(self, poses: F64, log_w: F64, points_body: F64, grid_map: LogOddsMap) -> tuple[F64, F64, float]:
+        """``(poses (N, 3), normalised log-weights (N,), the largest correlation)`` after one scan."""
+        if self.offsets is None:
+            corr = map_correlation(points_body, poses, grid_map.occupied_flat, grid_map.spec)
+        else:
+            corr, shift = search_correlation(points_body, poses, grid_map.occupied_flat, grid_map.spec, self.offsets)
+            poses = poses + shift
+        return poses, update_log_weights(log_w, corr, self.config.temperature), float(np.max(corr))

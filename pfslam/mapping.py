@@ -23,12 +23,16 @@ keeping every old cell where it was in the world (:meth:`GridSpec.grown`).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .grid import GridSpec, fill_polygon
+
+if TYPE_CHECKING:
+    from .config import MapConfig
 
 F32 = NDArray[np.float32]
 F64 = NDArray[np.float64]
@@ -257,6 +261,15 @@ class LogOddsMap:
         self.logodds = np.zeros(spec.shape, dtype=np.float32)
         self.occupied_flat = np.zeros(spec.rows * spec.cols + 1, dtype=np.uint8)
         self.grow_count = 0
+
+    @classmethod
+    def from_config(cls, config: MapConfig) -> LogOddsMap:
+        """The filter's initial map: ``GridSpec.centred(resolution_m, half_width_m)`` with the
+        section's log-odds update, clipping and growth (the one place a map is made from settings)."""
+        c = config
+        return cls(GridSpec.centred(c.resolution_m, c.half_width_m), step=c.logodds_step, logodds_min=c.logodds_min,
+                   logodds_max=c.logodds_max, occupied_threshold=c.occupied_threshold, chunk_m=c.chunk_m,
+                   margin_m=c.margin_m, free_step=c.free_step, sticky=c.sticky)  # fmt: skip
 
     @property
     def occupied(self) -> U8:

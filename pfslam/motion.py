@@ -15,10 +15,16 @@ Yaw is wrapped to ``[-pi, pi)``.
 
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .geometry import wrap_angle
+from .geometry import se2_compose, se2_relative, wrap_angle
+
+if TYPE_CHECKING:
+    from .config import MotionConfig
 
 F64 = NDArray[np.float64]
 
@@ -139,7 +145,57 @@ def predict_se2(
 
 
 MOTION_MODELS = ("additive", "se2")
-"""The prediction models by name, as :class:`pfslam.SlamConfig` names them (``motion``)."""
+"""The prediction models by name, as :class:`pfslam.config.MotionConfig` names them (``model``)."""
+
+
+class MotionModel:
+    """The prediction step of :class:`pfslam.slam.ParticleSlam`, built from a :class:`~pfslam.config.MotionConfig`.
+
+    * :meth:`increment` — the odometry increment between two odometry poses, in the model's frame
+      (the odometry frame for ``"additive"``, the previous body frame for ``"se2"``);
+    * :meth:`predict` — move and diffuse the particles by one increment (``noise_at="scan"``);
+    * :meth:`move` and :meth:`diffuse` — move them by the odometry alone at every scan, and add the
+      noise of the motion accumulated since the last update once it is due (``noise_at="update"``).
+    """
+
+    def __init__(self, config: MotionConfig) -> None:
+        self.config = config
+        self.std = noise_vector(config.noise.std)
+        self.per_motion = None if config.noise.per_motion is None else noise_vector(config.noise.per_motion)
+
+    def increment(self, odom_from: ArrayLike, odom_to: ArrayLike) -> F64:
+        """``(3,)`` the motion from one odometry pose to the next, in the model's frame.
+
+        ``"additive"``: ``odom_to - odom_from`` with the heading change wrapped (the study's ``Δμ``);
+        ``"se2"``: ``odom_from⁻¹ ⊕ odom_to`` (:meth:`pfslam.logs.log.ScanLog.odom_increment_body`).
+        """
+        a = np.asarray(odom_from, dtype=np.float64)
+        b = np.asarray(odom_to, dtype=np.float64)
+        if self.config.model == "additive":
+            d = b - a
+            d[2] = wrap_angle(d[2])
+            return d
+        return se2_relative(a, b)
+
+    def predict(self, poses: F64, increment: F64, rng: np.random.Generator) -> F64:
+        """The particles ``(N, 3)`` moved by ``increment`` (:meth:`increment`) with the step's noise."""
+        if self.config.model == "additive":
+            return predict_additive(poses, increment, self.std, rng)
+        return predict_se2(poses, increment, self.std, rng, self.per_motion)
+
+    @staticmethod
+    def move(poses: F64, increment_body: F64) -> F64:
+        """The particles ``(N, 3)`` moved by a body-frame increment, without noise."""
+        return se2_compose(poses, increment_body)
+
+    def diffuse(self, poses: F64, moved_body: F64, rng: np.random.Generator) -> F64:
+        """The particles ``(N, 3)`` with the noise of ``moved_body`` (the body-frame motion since the
+        last update): ``std + per_motion · [d, d, |dyaw|]`` in the body frame."""
+        sig = self.std
+        if self.per_motion is not None:
+            dist = math.hypot(moved_body[0], moved_body[1])
+            sig = self.std + self.per_motion * np.array([dist, dist, abs(moved_body[2])])
+        return predict_se2(poses, np.zeros(3), sig, rng)
 
 
 def predict_sequence(

@@ -15,10 +15,15 @@ that round-off can never send an index past the last particle.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from .config import ResampleConfig
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -189,3 +194,32 @@ def copy_counts(
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
     return np.stack([np.bincount(resampler(w, rng), minlength=len(w)) for _ in range(trials)]).astype(np.int64)
+
+
+class Resampler:
+    """Selective resampling, built from a :class:`~pfslam.config.ResampleConfig`.
+
+    ``resample(poses, log_w, best, rng)`` resamples when ``N_eff < threshold · N`` and then gives every
+    particle the weight ``1 / N``. After a resampling the weights are equal, so "the heaviest particle"
+    would be whichever copy comes first: a copy of ``best`` (the heaviest before resampling) is moved to
+    index 0, so that the study's estimate does not jump to an arbitrary particle.
+    """
+
+    def __init__(self, config: ResampleConfig) -> None:
+        self.config = config
+        self.draw = RESAMPLERS[config.method]
+
+    def resample(self, poses: F64, log_w: F64, best: int, rng: np.random.Generator) -> tuple[F64, F64, float, bool]:
+        """``(poses, log_w, N_eff before, resampled)``; the inputs when no resampling is due."""
+        from .likelihood import weights_from_log
+
+        n = len(log_w)
+        w = weights_from_log(log_w)
+        neff = float(1.0 / np.dot(w, w))
+        if not neff < self.config.threshold * n:
+            return poses, log_w, neff, False
+        idx = self.draw(w, rng)
+        hit = np.flatnonzero(idx == best)
+        if len(hit):  # a copy of the heaviest particle first: the estimate stays put
+            idx[hit[0]], idx[0] = idx[0], idx[hit[0]]
+        return poses[idx], np.full(n, -math.log(n)), neff, True

@@ -1,31 +1,208 @@
-"""A log's scans one at a time, outside the filter loop, and the map they make at known poses.
+"""Scans as the filter sees them: the one beam classifier, and the map that scans make at known poses.
 
-The filter (:func:`pfslam.slam.run`) classifies every scan it uses with the settings of its
-:class:`~pfslam.slam.SlamConfig`; these functions give the same points for any scan index, for a
-figure, a test, or mapping with known poses (ground truth, or a finished run's estimates):
+Classification (:func:`classify_beams`, settings in :class:`pfslam.config.ScanConfig`): beams with a
+NaN range or below the minimum range are invalid; beams at or beyond the range limit are "no return"
+(they clear free space up to ``no_return_clear_m``, or to where the beam comes down to
+``ground_height_m``, but are not end points); end points lower than ``ground_height_m`` above the
+ground (``z_body + robot.com_height_m``) are floor hits. Invalid beams and floor hits are dropped from
+both the weights and the map; no-return beams only clear.
 
-* :func:`scan_points_at` — scan ``k`` of a log as the filter sees it (:func:`pfslam.slam.scan_points`);
+* :class:`ScanClassifier` — the component of :class:`pfslam.slam.ParticleSlam`: one robot, one set of
+  beam angles, one configuration; ``classify(ranges_m, joints_rad)`` per scan;
+* :func:`scan_points` — the same for one scan given everything explicitly;
+* :func:`scan_points_at` — scan ``k`` of a log as the filter sees it;
 * :func:`valid_hits_in_body` — every valid end point of scan ``k`` in the body frame, floor hits
   included, with its height above the ground (what the ground removal looks at);
 * :func:`map_from_poses` — the log-odds map of chosen scans placed at given poses, built as the
-  filter builds its own (:class:`pfslam.mapping.LogOddsMap` with the configuration's map settings).
+  filter builds its own.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .config import ScanConfig, SlamConfig
 from .geometry import body_to_map_xy
 from .grid import GridSpec
 from .logs.log import ScanLog
 from .mapping import LogOddsMap
-from .slam import ScanPoints, SlamConfig, scan_points
+from .robot import Robot, ThorHead
 
 F64 = NDArray[np.float64]
 Snapshot = tuple[int, NDArray[np.float32], GridSpec]
+
+
+@dataclass(frozen=True)
+class ScanPoints:
+    """One scan reduced to what the filter needs (body frame, metres).
+
+    Attributes
+    ----------
+    hits_xy_m : (H, 2) ndarray of float64
+        End points of valid hits, beam order.
+    vertices_xy_m : (M, 2) ndarray of float64
+        Polygon vertices: hits and no-return clearing points, beam order.
+    origin_xy_m : (2,) ndarray of float64
+        Lidar position.
+    """
+
+    hits_xy_m: F64
+    vertices_xy_m: F64
+    origin_xy_m: F64
+
+
+def sensor_frame(robot: Robot, joints_rad: ArrayLike | None) -> tuple[F64, F64]:
+    """``(D, t)``: the sensor plane in the body frame, so that a beam of range ``r`` at angle ``a``
+    ends at ``t + r·(D[:, 0] cos a + D[:, 1] sin a)``.
+
+    The THOR head's comes from its chain (:meth:`~pfslam.robot.ThorHead.T_body_lidar`); any other
+    robot's is derived from ``robot.scan_to_body`` (any robot whose scan is planar in its sensor frame).
+
+    Returns
+    -------
+    D : (3, 2) ndarray of float64
+        Body-frame images of the sensor's x and y axes.
+    t : (3,) ndarray of float64
+        Sensor origin in the body frame.
+    """
+    if isinstance(robot, ThorHead):
+        if joints_rad is None:
+            raise ValueError("the THOR head's sensor frame needs the joint angles [neck_yaw_rad, head_pitch_rad]")
+        j = np.asarray(joints_rad, dtype=np.float64)
+        T = robot.T_body_lidar(j[0], j[1])
+        return np.ascontiguousarray(T[:3, :2]), np.ascontiguousarray(T[:3, 3])
+    p = robot.scan_to_body(np.array([0.0, 1.0, 1.0]), np.array([0.0, 0.0, np.pi / 2]), joints_rad)
+    return np.stack([p[1] - p[0], p[2] - p[0]], axis=-1), p[0]
+
+
+def classify_beams(
+    ranges_m: NDArray[np.floating],
+    cos_a: F64,
+    sin_a: F64,
+    frame_d: F64,
+    frame_t: F64,
+    com_height_m: float,
+    range_min_m: float,
+    range_max_m: float,
+    ground_height_m: float,
+    no_return_clear_m: float,
+) -> ScanPoints:
+    """Classify the beams of one scan and bring them to the body frame (see the module docstring).
+
+    Parameters
+    ----------
+    ranges_m : (B,) ndarray of float
+    cos_a, sin_a : (B,) ndarray of float64
+        Cosine and sine of the beam angles.
+    frame_d, frame_t : (3, 2) and (3,) ndarray of float64
+        The sensor frame (:func:`sensor_frame`).
+    com_height_m : float
+        Height of the body frame above the ground.
+    range_min_m, range_max_m, ground_height_m, no_return_clear_m : float
+
+    Returns
+    -------
+    ScanPoints
+    """
+    r = np.asarray(ranges_m, dtype=np.float64)
+    finite = np.isfinite(r)
+    rr = np.where(finite, r, 0.0)
+    hit = finite & (rr >= range_min_m) & (rr < range_max_m)
+    no_ret = finite & (rr >= range_max_m) & (no_return_clear_m > 0)
+    use = hit | no_ret
+    rr = np.where(no_ret, no_return_clear_m, rr)[use]
+    ca, sa = cos_a[use], sin_a[use]
+    x = frame_t[0] + rr * (frame_d[0, 0] * ca + frame_d[0, 1] * sa)
+    y = frame_t[1] + rr * (frame_d[1, 0] * ca + frame_d[1, 1] * sa)
+    dz = frame_d[2, 0] * ca + frame_d[2, 1] * sa
+    h0 = frame_t[2] + com_height_m
+    height = h0 + rr * dz
+    is_hit = hit[use]
+    low = height < ground_height_m
+    # a no-return beam tilted down clears free space only until it comes down to the ground height
+    clip = low & ~is_hit
+    if clip.any():
+        f = (h0 - ground_height_m) / (h0 - height[clip])
+        x[clip] = frame_t[0] + f * (x[clip] - frame_t[0])
+        y[clip] = frame_t[1] + f * (y[clip] - frame_t[1])
+    keep = ~low | clip
+    good = ~low & is_hit
+    verts = np.stack([x[keep], y[keep]], axis=-1)
+    hits = np.stack([x[good], y[good]], axis=-1)
+    return ScanPoints(hits, verts, np.array(frame_t[:2], dtype=np.float64))
+
+
+class ScanClassifier:
+    """The scan classification of one sensor: ``classify(ranges_m, joints_rad) -> ScanPoints``.
+
+    Parameters
+    ----------
+    config : ScanConfig
+    robot : ThorHead or PlanarLaser
+        How the sensor sits on the body.
+    angles_rad : (B,) array_like of float
+        Beam angles in the sensor frame.
+    sensor_range_m : (float, float)
+        The sensor's own ``[range_min_m, range_max_m)``, used where the configuration leaves them unset.
+    """
+
+    def __init__(self, config: ScanConfig, robot: Robot, angles_rad: ArrayLike,
+                 sensor_range_m: tuple[float, float] = (0.0, math.inf)) -> None:  # fmt: skip
+        self.config = config
+        self.robot = robot
+        a = np.asarray(angles_rad, dtype=np.float64)
+        if a.ndim != 1:
+            raise ValueError(f"angles_rad must have shape (B,), got {a.shape}")
+        self.cos_a, self.sin_a = np.cos(a), np.sin(a)
+        self.range_min_m, self.range_max_m = config.limits(*sensor_range_m)
+        self._fixed = None if robot.has_joints else sensor_frame(robot, None)
+
+    def classify(self, ranges_m: ArrayLike, joints_rad: ArrayLike | None = None) -> ScanPoints:
+        """One scan: ``(B,)`` ranges (and the joints of a robot that has them) to :class:`ScanPoints`."""
+        r = np.asarray(ranges_m)
+        if r.shape != self.cos_a.shape:
+            raise ValueError(f"a scan of {r.shape} ranges, expected {self.cos_a.shape} (one per beam angle)")
+        d, t = self._fixed if self._fixed is not None else sensor_frame(self.robot, joints_rad)
+        c = self.config
+        return classify_beams(r, self.cos_a, self.sin_a, d, t, self.robot.com_height_m, self.range_min_m,
+                              self.range_max_m, c.ground_height_m, c.no_return_clear_m)  # fmt: skip
+
+
+def scan_points(
+    ranges_m: NDArray[np.floating],
+    angles_rad: F64,
+    joints_rad: F64 | None,
+    robot: Robot,
+    range_min_m: float,
+    range_max_m: float,
+    ground_height_m: float,
+    no_return_clear_m: float,
+) -> ScanPoints:
+    """Classify the beams of one scan and bring them to the body frame (see the module docstring).
+
+    Parameters
+    ----------
+    ranges_m : (B,) ndarray of float
+    angles_rad : (B,) ndarray of float64
+    joints_rad : (2,) ndarray of float64 or None
+        ``[neck_yaw_rad, head_pitch_rad]`` for a :class:`~pfslam.robot.ThorHead`.
+    robot : ThorHead or PlanarLaser
+    range_min_m, range_max_m, ground_height_m, no_return_clear_m : float
+
+    Returns
+    -------
+    ScanPoints
+        End points of hits, polygon vertices (hits and cleared no-return beams, in beam order) and the
+        lidar origin, all ``[x_m, y_m]`` in the body frame.
+    """
+    cfg = ScanConfig(range_min_m=range_min_m, range_max_m=range_max_m, ground_height_m=ground_height_m,
+                     no_return_clear_m=no_return_clear_m)  # fmt: skip
+    return ScanClassifier(cfg, robot, angles_rad).classify(ranges_m, joints_rad)
 
 
 def _joints(log: ScanLog, k: int) -> F64 | None:
@@ -35,10 +212,8 @@ def _joints(log: ScanLog, k: int) -> F64 | None:
 def scan_points_at(log: ScanLog, k: int, config: SlamConfig | None = None) -> ScanPoints:
     """Scan ``k`` of ``log`` reduced to what the filter uses: hits, polygon vertices, lidar origin.
 
-    :func:`pfslam.slam.scan_points` with the log's beams, joints, robot and range limits, and the
-    configuration's ``range_min_m`` / ``range_max_m`` (when set), ``ground_height_m`` and
-    ``no_return_clear_m``; with ``proposal="scanmatch"`` hits at or beyond ``match_max_range_m``
-    are no returns, as in the filter.
+    :class:`ScanClassifier` with the log's beams, joints, robot and range limits and the
+    configuration's ``scan`` section, as in the filter.
 
     Parameters
     ----------
@@ -54,12 +229,12 @@ def scan_points_at(log: ScanLog, k: int, config: SlamConfig | None = None) -> Sc
         ``hits_xy_m`` (H, 2), ``vertices_xy_m`` (M, 2) and ``origin_xy_m`` (2,), body frame, metres.
     """
     cfg = SlamConfig() if config is None else config
-    rmin = log.range_min_m if cfg.range_min_m is None else cfg.range_min_m
-    rmax = log.range_max_m if cfg.range_max_m is None else cfg.range_max_m
-    if cfg.proposal == "scanmatch":  # farther hits are no returns for the matcher and its map
-        rmax = min(rmax, cfg.match_max_range_m)
-    return scan_points(log.ranges_m[k], log.angles_rad, _joints(log, k), log.robot, rmin, rmax,
-                       cfg.ground_height_m, cfg.no_return_clear_m)  # fmt: skip
+    return classifier_for(log, cfg.scan).classify(log.ranges_m[k], _joints(log, k))
+
+
+def classifier_for(log: ScanLog, config: ScanConfig) -> ScanClassifier:
+    """The :class:`ScanClassifier` of a log's sensor (its robot, beams and range limits)."""
+    return ScanClassifier(config, log.robot, log.angles_rad, (log.range_min_m, log.range_max_m))
 
 
 def valid_hits_in_body(log: ScanLog, k: int) -> tuple[F64, F64]:
@@ -86,15 +261,6 @@ def valid_hits_in_body(log: ScanLog, k: int) -> tuple[F64, F64]:
     return points, points[:, 2] + log.robot.com_height_m
 
 
-def _empty_map(cfg: SlamConfig) -> LogOddsMap:
-    """The filter's initial map for ``cfg`` (placement, log-odds update, clipping, growth)."""
-    return LogOddsMap(
-        GridSpec.centred(cfg.resolution_m, cfg.map_half_width_m), step=cfg.logodds_step, logodds_min=cfg.logodds_min,
-        logodds_max=cfg.logodds_max, occupied_threshold=cfg.occupied_threshold, chunk_m=cfg.map_chunk_m,
-        margin_m=cfg.map_margin_m, free_step=cfg.logodds_free_step, sticky=cfg.logodds_sticky,
-    )  # fmt: skip
-
-
 def map_from_poses(
     log: ScanLog,
     poses: ArrayLike,
@@ -118,8 +284,8 @@ def map_from_poses(
     scans : iterable of int
         The scan indices to apply, in order (e.g. ``range(0, len(log), 2)``).
     config : SlamConfig, optional
-        Scan classification and map settings (``resolution_m``, ``map_half_width_m``, ``logodds_*``,
-        ``occupied_threshold``, ``map_chunk_m``, ``map_margin_m``); defaults to ``SlamConfig()``.
+        Scan classification and map settings (its ``scan`` and ``map`` sections); defaults to
+        ``SlamConfig()``.
     snapshot_scans : iterable of int, optional
         Scan indices after whose update to keep a copy of the map.
 
@@ -134,10 +300,11 @@ def map_from_poses(
     if p.shape != (len(log), 3):
         raise ValueError(f"{log.name}: poses must have shape ({len(log)}, 3), one per scan, got {p.shape}")
     wanted = set() if snapshot_scans is None else {int(k) for k in snapshot_scans}
-    grid_map = _empty_map(cfg)
+    grid_map = LogOddsMap.from_config(cfg.map)
+    classifier = classifier_for(log, cfg.scan)
     snapshots: list[Snapshot] = []
     for k in scans:
-        sp = scan_points_at(log, k, cfg)
+        sp = classifier.classify(log.ranges_m[k], _joints(log, k))
         pose = p[k]
         grid_map.update(body_to_map_xy(pose, sp.origin_xy_m), body_to_map_xy(pose, sp.vertices_xy_m),
                         body_to_map_xy(pose, sp.hits_xy_m))  # fmt: skip

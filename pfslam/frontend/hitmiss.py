@@ -1,6 +1,6 @@
 """Hits and misses per cell: what the scan matcher's map keeps when moving objects must fade from it.
 
-The hit-count map of :class:`pfslam.slam.HitCounts` remembers every cell that any end point ever fell
+The hit-count map (:class:`HitCounts`) remembers every cell that any end point ever fell
 in, so a person walking down a corridor leaves a trail of "walls" that the likelihood field then pulls
 scans towards. Counting, beside the hits, the scans whose beams passed *through* a cell (misses, traced
 cell by cell along each beam: :func:`trace_misses`) lets the map keep only cells hit in at least a
@@ -73,6 +73,33 @@ def trace_misses(spec: GridSpec, origin_xy_m: ArrayLike, ends_xy_m: ArrayLike, e
     _trace(misses, stamp, 0, int(o[0]), int(o[1]), np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
            int(end_margin_cells))
     return np.argwhere(misses > 0).astype(np.int64)
+
+
+class HitCounts:
+    """End points seen per cell (uint16, saturating), on the same (growing) grid as a :class:`~pfslam.mapping.LogOddsMap`."""
+
+    def __init__(self, spec: GridSpec) -> None:
+        self.spec = spec
+        self.counts = np.zeros(spec.shape, dtype=np.uint16)
+
+    def follow(self, spec: GridSpec) -> None:
+        """Re-embed the counts in ``spec``, a grown copy of the current grid (whole cells)."""
+        if spec == self.spec:
+            return
+        r0 = int(round((self.spec.y_min_m - spec.y_min_m) / spec.resolution_m))
+        c0 = int(round((self.spec.x_min_m - spec.x_min_m) / spec.resolution_m))
+        new = np.zeros(spec.shape, dtype=np.uint16)
+        new[r0 : r0 + self.spec.rows, c0 : c0 + self.spec.cols] = self.counts
+        self.spec, self.counts = spec, new
+
+    def add(self, hits_xy_m: F64) -> None:
+        """Count the end points ``(H, 2)`` (world frame); points off the grid are ignored."""
+        cells = self.spec.world_to_cell(np.asarray(hits_xy_m, dtype=np.float64).reshape(-1, 2))
+        cells = cells[self.spec.contains(cells)]
+        flat = cells[:, 0] * self.spec.cols + cells[:, 1]
+        u, n = np.unique(flat, return_counts=True)
+        view = self.counts.reshape(-1)
+        view[u] = np.minimum(view[u].astype(np.int64) + n, _U16_MAX).astype(np.uint16)
 
 
 class HitMissCounts:

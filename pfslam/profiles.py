@@ -1,0 +1,73 @@
+"""Named configurations, each a composition of sections of :class:`pfslam.config.SlamConfig`.
+
+* ``study`` — the paper as it means it: additive motion, noise 3e-2 on every axis, the untempered
+  softmax of the map correlation, stratified resampling below 25 %, the heaviest particle;
+* ``best`` — what reaches the accuracy targets on the simulated THOR sets (measured on data_0 with
+  2000 particles; see each setting's comment);
+* ``scanmatch`` — the Freiburg logs, first round: motion-gated updates and GMapping's improved
+  proposal on hit counts, one particle;
+* ``benchmark`` — that, with the odometry's time offset estimated and moving objects faded from the
+  matcher's map.
+
+``pfslam profiles`` lists them, ``pfslam profiles NAME`` prints one as TOML.
+"""
+
+from __future__ import annotations
+
+from .config import (
+    EstimateConfig,
+    FieldConfig,
+    GatingConfig,
+    MapConfig,
+    MatcherConfig,
+    MotionConfig,
+    NoiseConfig,
+    ProposalConfig,
+    ResampleConfig,
+    ScanConfig,
+    SlamConfig,
+    TimeOffsetConfig,
+    WeightingConfig,
+)
+from .mapping import LOG4
+
+STUDY = SlamConfig()
+
+BEST = SlamConfig(
+    # each particle moves along its own heading; per scan, body frame: ~3x the simulated odometry's
+    # per-scan error, plus 5 % of the motion (scale and turn errors ~2 %)
+    motion=MotionConfig(model="se2", noise=NoiseConfig(std=(0.001, 0.001, 0.001), per_motion=(0.05, 0.05, 0.05))),
+    # tempered softmax: N_eff stays ~830 instead of collapsing to 1 (T=15 breaks data_0, T=20-60 data_1)
+    weighting=WeightingConfig(temperature=17.0),
+    resample=ResampleConfig(method="systematic"),
+    estimate=EstimateConfig(method="mean"),  # weighted mean: the heaviest particle jumps and smears the map
+    map=MapConfig(sticky=2 * LOG4),  # walls seen twice survive level beams passing over low obstacles
+)
+
+# the Freiburg benchmark, first round (issue 4): one configuration for all three logs (Intel 0.0412,
+# FR079 0.0744, MIT CSAIL 0.0367 m); the base of the benchmark's ablation
+SCANMATCH = SlamConfig(
+    particles=1,  # the scan matcher does the work: 5 or 20 (one shared map) measured no better on MIT
+    # CSAIL and FR079, and 5 broke Intel (0.7-0.8 m, two seeds) — the report of issue 4
+    scan=ScanConfig(max_hit_range_m=15.0),  # farther hits are no returns, for the matcher and the map
+    # at each update (N > 1 only): body frame, plus 10 % of the motion since the last update
+    motion=MotionConfig(model="se2", noise=NoiseConfig(std=(0.02, 0.02, 0.01), per_motion=(0.1, 0.1, 0.1)), noise_at="update"),
+    gating=GatingConfig(travel_m=0.2, turn_rad=0.1),  # GMapping's linearUpdate / angularUpdate
+    weighting=WeightingConfig(temperature=20.0),  # scan log-likelihoods are in the hundreds: tempered
+    proposal=ProposalConfig(kind="scanmatch", matcher=MatcherConfig(field=FieldConfig(source="hits"))),
+    resample=ResampleConfig(method="systematic", threshold=0.5),
+)
+
+# the Freiburg benchmark (issue 4): the same, one configuration for all three logs, plus (measured with
+# python -m pfslam.eval.ablation, each switched off alone):
+BENCHMARK = SCANMATCH.with_({
+    # the odometry is ~0.1 s ahead of the scans on FR079 and MIT CSAIL, on time on Intel: estimated
+    # from a first run over 600 scans (-0.13 / -0.10 / 0.00 s)
+    "time_offset": TimeOffsetConfig(offset_s="auto"),
+    # hits and misses: cells hit in under 30 % of the scans that saw them (people walking by) leave the
+    # matcher's field; 0.15 and 0.3 keep Intel, 0.35-0.45 break it, while FR079 gains up to 0.45
+    "proposal.matcher.field.min_hit_ratio": 0.3,
+})
+
+PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK}
+"""The named configurations (see the module docstring)."""
