@@ -3,7 +3,8 @@
 Sub-commands::
 
     pfslam simulate --dataset data_K --out DIR [--seed S] [--joint-dir DIR]
-    pfslam run      --dataset data_0 --data-dir DIR --particles 2000 --out OUT
+    pfslam run      --dataset data_0 --data-dir DIR --particles 2000 --out OUT [--profile NAME | --config FILE]
+    pfslam profiles [NAME [--against BASE]]
     pfslam bench    [--out DIR]
     pfslam evaluate --relations FILE --trajectory FILE.tum
 """
@@ -19,6 +20,7 @@ from collections.abc import Sequence
 COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("pfslam.sim.make", "generate a simulated THOR data set in the course's .mat format"),
     "run": ("pfslam.runner", "run particle-filter SLAM on a data set or a log and write figures and metrics"),
+    "profiles": ("pfslam.profiles", "list the named configurations, or print one as TOML"),
     "bench": ("pfslam.eval.bench", "measure the update kernel and end-to-end speed"),
     "evaluate": ("pfslam.eval.evaluate", "score a TUM trajectory against benchmark relations"),
 }

@@ -140,7 +140,8 @@ class NoiseConfig:
         ``"update"``. For the SE(2) model it is in the body frame.
     per_motion : float or (3,) tuple or None
         SE(2) only: extra standard deviation per metre / radian of the step's motion
-        (:func:`pfslam.motion.predict_se2`). ``None``: none.
+        (:func:`pfslam.motion.predict_se2`); the additive model does not use it (an ablation may
+        switch the noise on alone, without the model). ``None``: none.
     """
 
     std: NoiseSpec = 3e-2
@@ -181,8 +182,6 @@ class MotionConfig:
         _one_of(self, "noise_at", ("scan", "update"))
         if self.noise_at == "update" and self.model != "se2":
             raise ValueError("MotionConfig.noise_at='update' needs model='se2' (the accumulated motion is in the body frame)")
-        if self.model == "additive" and self.noise.per_motion is not None:
-            raise ValueError("MotionConfig: noise.per_motion is for model='se2' only")
 
 
 @dataclass(frozen=True)
@@ -691,10 +690,10 @@ class SlamConfig:
         if self.proposal.kind == "scanmatch" and self.scan.max_hit_range_m is None:
             raise ValueError("SlamConfig: proposal.kind='scanmatch' needs scan.max_hit_range_m (the reach of the matcher's window)")
         if self.pose_graph.enabled:
-            f = self.proposal.matcher.field
-            if self.proposal.kind != "scanmatch" or self.particles != 1 or f.source != "hits":
+            fc = self.proposal.matcher.field
+            if self.proposal.kind != "scanmatch" or self.particles != 1 or fc.source != "hits":
                 raise ValueError("SlamConfig: pose_graph.enabled needs proposal.kind='scanmatch', particles=1 and proposal.matcher.field.source='hits'")
-            if f.cleared_logodds is not None or f.min_hit_ratio is not None:
+            if fc.cleared_logodds is not None or fc.min_hit_ratio is not None:
                 raise ValueError("SlamConfig: pose_graph.enabled does not support proposal.matcher.field.cleared_logodds or min_hit_ratio")
 
     # --- changing and writing down ---
@@ -702,18 +701,27 @@ class SlamConfig:
     def with_(self, changes: Mapping[str, Any] | None = None, /, **top: Any) -> SlamConfig:
         """A copy with some settings changed, by dotted path or top-level name.
 
+        All changes are made together and the whole is checked once, so that settings which must
+        change together (motion gating and the motion noise) can.
+
         >>> cfg = SlamConfig().with_({"motion.model": "se2", "weighting.temperature": 5.0}, particles=40)
         >>> cfg.motion.model, cfg.weighting.temperature, cfg.particles
         ('se2', 5.0, 40)
         """
-        out: Any = self
+        nested: dict[str, Any] = {}
         for path, value in {**dict(changes or {}), **top}.items():
-            out = replace_path(out, path, value)
-        return out  # type: ignore[no-any-return]
+            *heads, leaf = path.split(".")
+            d = nested
+            for h in heads:
+                d = d.setdefault(h, {})
+                if not isinstance(d, dict):
+                    raise KeyError(f"{path!r} changes a section that another change sets whole")
+            d[leaf] = value
+        return _from_plain(self, nested, "")
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain values (tuples as lists), read back by :meth:`from_dict`."""
-        return _to_plain(self)  # type: ignore[no-any-return]
+        return _to_plain(self)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], base: SlamConfig | None = None) -> SlamConfig:
@@ -723,7 +731,7 @@ class SlamConfig:
         >>> SlamConfig.from_dict({"particles": 30, "motion": {"noise": {"std": [0.1, 0.1, 0.01]}}}).motion.noise.std
         (0.1, 0.1, 0.01)
         """
-        return _from_plain(base if base is not None else cls(), data, "")  # type: ignore[no-any-return]
+        return _from_plain(base if base is not None else cls(), data, "")
 
     def leaves(self) -> Iterator[tuple[str, Any]]:
         """``(dotted path, value)`` of every setting that is not a section, in declaration order."""
@@ -750,23 +758,12 @@ def _leaves(obj: Any, prefix: str) -> Iterator[tuple[str, Any]]:
             yield prefix + f.name, v
 
 
-def replace_path(obj: C, path: str, value: Any) -> C:
-    """A copy of a nested frozen dataclass with the setting at a dotted path replaced.
+def replace_path(config: SlamConfig, path: str, value: Any) -> SlamConfig:
+    """A copy of ``config`` with the setting at a dotted path replaced (``config.with_({path: value})``).
 
-    Raises ``KeyError`` naming the path when it does not exist (the sections' own checks run again).
+    Raises ``KeyError`` naming the path when it does not exist; the sections' own checks run again.
     """
-    head, _, rest = path.partition(".")
-    names = {f.name for f in dataclasses.fields(obj)}  # type: ignore[arg-type]
-    if head not in names:
-        raise KeyError(f"{type(obj).__name__} has no setting {head!r} (in {path!r}); it has {sorted(names)}")
-    if rest:
-        inner = getattr(obj, head)
-        if not _is_section(inner):
-            raise KeyError(f"{type(obj).__name__}.{head} is a value, not a section (in {path!r})")
-        value = replace_path(inner, rest, value)
-    elif _is_section(getattr(obj, head)) and isinstance(value, Mapping):
-        value = _from_plain(getattr(obj, head), value, head + ".")
-    return dataclasses.replace(obj, **{head: _coerce(value)})  # type: ignore[type-var]
+    return config.with_({path: value})
 
 
 def _coerce(value: Any) -> Any:
@@ -791,8 +788,10 @@ def _from_plain(base: Any, data: Mapping[str, Any], where: str) -> Any:
     changes = {}
     for name, value in data.items():
         current = getattr(base, name)
-        if _is_section(current):
+        if _is_section(current) and isinstance(value, Mapping):
             changes[name] = _from_plain(current, value, f"{where}{name}.")
+        elif _is_section(current) and not isinstance(value, type(current)):
+            raise TypeError(f"{where}{name} is a section ({type(current).__name__}); got {value!r}")
         else:
             changes[name] = _coerce(value)
     return dataclasses.replace(base, **changes)

@@ -163,7 +163,7 @@ def plot_neff(result: Any, ax: Axes | None = None) -> Figure:
     """Effective sample size after each update, as a fraction of the particles, with resampling marked.
 
     ``result`` is a :class:`pfslam.slam.SlamResult` (uses ``update_scans``, ``neff``, ``resampled`` and
-    ``config.particles``; a ``config.resample_threshold`` fraction, when present, is drawn as a line).
+    ``config.particles``; the ``config.resample.threshold`` fraction is drawn as a line).
     """
     scans = np.asarray(result.update_scans)
     neff = np.asarray(result.neff, dtype=np.float64)
@@ -173,9 +173,7 @@ def plot_neff(result: Any, ax: Axes | None = None) -> Figure:
     ax.plot(scans, neff / n, color="tab:blue", lw=0.8, label="$N_{eff}$ / N")
     if resampled.any():
         ax.plot(scans[resampled], neff[resampled] / n, "v", color="tab:orange", ms=3, label="resampled")
-    threshold = getattr(result.config, "resample_threshold", None)
-    if threshold is not None:
-        ax.axhline(float(threshold), color="0.3", ls=":", lw=1, label="threshold")
+    ax.axhline(float(result.config.resample.threshold), color="0.3", ls=":", lw=1, label="threshold")
     ax.set_xlabel("scan")
     ax.set_ylabel("$N_{eff}$ / N")
     ax.set_ylim(0.0, 1.05)

@@ -14,6 +14,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 from .config import (
     EstimateConfig,
     FieldConfig,
@@ -28,6 +30,7 @@ from .config import (
     SlamConfig,
     TimeOffsetConfig,
     WeightingConfig,
+    to_toml,
 )
 from .mapping import LOG4
 
@@ -71,3 +74,28 @@ BENCHMARK = SCANMATCH.with_({
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK}
 """The named configurations (see the module docstring)."""
+
+SUMMARIES: dict[str, str] = {
+    "study": "the paper as it means it (additive motion, map correlation, heaviest particle)",
+    "best": "the simulated THOR sets (SE(2) motion, tempered weights, weighted mean, sticky walls)",
+    "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
+    "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
+}
+"""One line per profile, for ``pfslam profiles``."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pfslam profiles``."""
+    parser.add_argument("name", nargs="?", choices=sorted(PROFILES), help="print this profile as TOML (default: list them)")
+    parser.add_argument("--against", choices=sorted(PROFILES), help="print only the settings that differ from this profile")
+
+
+def main(args: argparse.Namespace) -> int:
+    """``pfslam profiles [NAME [--against BASE]]``: list the profiles, or print one as TOML."""
+    if args.name is None:
+        width = max(map(len, PROFILES))
+        for name in PROFILES:
+            print(f"{name:<{width}}  {SUMMARIES[name]}")
+        return 0
+    print(to_toml(PROFILES[args.name], base=args.against), end="")
+    return 0

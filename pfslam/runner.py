@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .config import to_toml
 from .eval.evaluate import json_safe
 from .export import write_map_pgm_yaml, write_tum
 from .eval.metrics import (
@@ -118,13 +119,6 @@ def _plain(value: Any) -> Any:
     return str(value)
 
 
-def config_dict(config: Any) -> dict[str, Any]:
-    """The fields of a (dataclass) configuration as plain JSON values."""
-    if dataclasses.is_dataclass(config) and not isinstance(config, type):
-        return {f.name: _plain(getattr(config, f.name)) for f in dataclasses.fields(config)}
-    return {"repr": repr(config)}
-
-
 def write_report(
     result: SlamResult,
     log: ScanLog,
@@ -168,7 +162,7 @@ def write_report(
         "resampled": int(np.sum(result.resampled)),
         "skipped_updates": int(getattr(result, "skipped_updates", 0)),
         "timings": {k: float(v) for k, v in result.timings.items()},
-        "config": config_dict(result.config),
+        "config": result.config.to_dict(),  # the whole configuration the run was made with
         "log_info": _plain(dict(log.info)),  # what the reader repaired or skipped, with counts
     }
 
@@ -180,7 +174,7 @@ def write_report(
         m["final_pose_error_m"], m["final_yaw_error_deg"] = final_pose_error(est, true_pose)
         scores = map_scores(
             result.logodds, result.grid, truth.occupied, truth.grid, truth_observed=truth.observed,
-            occupied_threshold=float(getattr(result.config, "occupied_threshold", 0.0)),
+            occupied_threshold=float(result.config.map.occupied_threshold),
         )  # fmt: skip
         m["map_precision"], m["map_recall"], m["map_f1"] = scores["precision"], scores["recall"], scores["f1"]
         for d, r in rpe(est, true_pose, RPE_DISTANCES_M).items():
@@ -196,6 +190,7 @@ def write_report(
         for key in ("trans_mean_m", "trans_std_m", "rot_mean_deg", "rot_std_deg"):
             m["dr_relations_" + key] = drs["relations_" + key]
 
+    (out / "config.toml").write_text(to_toml(result.config))  # `pfslam run --config` reads it back
     write_tum(out / "trajectory.tum", stamps, est)
     write_map_pgm_yaml(out / "map", result.logodds, result.grid)
     title = f"{log.name}: {m['particles']} particles" + (f", profile {profile}" if profile else "")
@@ -246,29 +241,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--joint", type=Path, help="the matching train_jointK.mat")
     src.add_argument("--log", type=Path, help="a CARMEN .clf or ROS1 .bag log of a planar laser")
     parser.add_argument("--relations", type=Path, help="benchmark relations to score the estimate with")
-    parser.add_argument("--profile", default=DEFAULT_PROFILE, help=f"named configuration (default {DEFAULT_PROFILE})")
-    parser.add_argument("--particles", type=int, help="number of particles (overrides the profile)")
-    parser.add_argument("--seed", type=int, help="random seed (overrides the profile)")
-    parser.add_argument("--noise", type=float, help="prediction noise std per scan (overrides the profile)")
-    parser.add_argument("--downsample", type=int, help="one update every N scans (overrides the profile)")
+    conf = parser.add_mutually_exclusive_group()
+    conf.add_argument("--profile", help=f"named configuration (default {DEFAULT_PROFILE}; `pfslam profiles` lists them)")
+    conf.add_argument("--config", type=Path, help="a TOML configuration (`pfslam profiles NAME` prints one to start from)")
+    parser.add_argument("--particles", type=int, help="number of particles (overrides the configuration)")
+    parser.add_argument("--seed", type=int, help="random seed (overrides the configuration)")
+    parser.add_argument("--noise", type=float, help="prediction noise std, motion.noise.std (overrides the configuration)")
+    parser.add_argument("--downsample", type=int, help="one update every N scans, gating.every_scans (overrides the configuration)")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans (quick runs)")
     parser.add_argument("--snapshots", type=int, default=0, help="also draw the map at N evenly spaced scans")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def config_from_args(args: argparse.Namespace) -> SlamConfig:
-    """The profile's configuration with the explicitly given options replaced."""
-    from .slam import PROFILES
+#: ``pfslam run`` options that override one setting of the configuration: option -> dotted path.
+OVERRIDES = {"particles": "particles", "seed": "seed", "noise": "motion.noise.std", "downsample": "gating.every_scans"}
 
-    if args.profile not in PROFILES:
-        raise SystemExit(f"pfslam run: unknown --profile {args.profile!r}; choose from {sorted(PROFILES)}")
-    changes = {
-        name: getattr(args, name)
-        for name in ("particles", "seed", "noise", "downsample")
-        if getattr(args, name) is not None
-    }
-    return dataclasses.replace(PROFILES[args.profile], **changes)
+
+def config_from_args(args: argparse.Namespace) -> tuple[SlamConfig, str]:
+    """The configuration (``--config`` file or ``--profile``) with the explicitly given options
+    replaced, and its name for the report (the profile, or the file's name)."""
+    from .config import from_toml
+    from .profiles import PROFILES
+
+    if args.config is not None:
+        try:
+            config, name = from_toml(Path(args.config).read_text()), Path(args.config).name
+        except (OSError, KeyError, TypeError, ValueError) as e:
+            raise SystemExit(f"pfslam run: --config {args.config}: {e}") from None
+    else:
+        name = DEFAULT_PROFILE if args.profile is None else args.profile
+        if name not in PROFILES:
+            raise SystemExit(f"pfslam run: unknown --profile {name!r}; choose from {sorted(PROFILES)}")
+        config = PROFILES[name]
+    changes = {path: getattr(args, opt) for opt, path in OVERRIDES.items() if getattr(args, opt) is not None}
+    try:
+        return config.with_(changes), name
+    except ValueError as e:
+        raise SystemExit(f"pfslam run: {e}") from None
 
 
 def load_inputs(args: argparse.Namespace) -> tuple[ScanLog, Truth | None]:
@@ -322,15 +332,15 @@ def _summary(m: dict[str, Any]) -> str:
 def main(args: argparse.Namespace) -> int:
     """Run ``pfslam run``."""
     log, truth = load_inputs(args)
-    config = config_from_args(args)
+    config, profile = config_from_args(args)
     relations = None if args.relations is None else read_relations(args.relations)
     snaps = None
     if args.snapshots > 0:
         snaps = np.unique(np.linspace(0, len(log) - 1, args.snapshots).round().astype(int)).tolist()
     m = run_and_report(
         log, config, args.out, truth=truth, relations=relations, progress=not args.no_progress,
-        profile=args.profile, snapshot_scans=snaps,
+        profile=profile, snapshot_scans=snaps,
     )  # fmt: skip
     print(_summary(m))
-    print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json", file=sys.stderr)
+    print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json, config.toml", file=sys.stderr)
     return 0

@@ -32,6 +32,7 @@ import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -118,7 +119,7 @@ class ParticleSlam:
     >>> slam = ParticleSlam(PROFILES["study"].with_(particles=10), PlanarLaser(), np.linspace(-1.5, 1.5, 31), (0.1, 30.0))
     >>> for k in range(4):  # a wall 3 m ahead, the robot still
     ...     step = slam.update(np.full(31, 3.0), [0.0, 0.0, 0.0])
-    >>> step.scan, step.updated, slam.pose().shape, slam.map().logodds.max() > 0
+    >>> step.scan, step.updated, slam.pose().shape, bool(slam.map().logodds.max() > 0)
     (3, True, (3,), True)
     """
 
@@ -218,7 +219,7 @@ class ParticleSlam:
         self.poses = self.motion.predict(self.poses, inc, self.rng)
         return self.gate.due(k, inc)
 
-    def _update(self, k: int, ranges_m: ArrayLike, joints_rad: ArrayLike | None) -> dict[str, object]:
+    def _update(self, k: int, ranges_m: ArrayLike, joints_rad: ArrayLike | None) -> dict[str, Any]:
         with self._timed("scan_s"):
             sp = self.classifier.classify(ranges_m, joints_rad)
         if len(sp.hits_xy_m) == 0:

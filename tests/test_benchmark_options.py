@@ -15,7 +15,7 @@ def test_the_odometry_time_offset_of_each_log(freiburg_dir: Path, name: str, off
     # tested here for time), and is on time on Intel
     log = load_log(freiburg_dir / f"{name}.orig.bag")
     cfg = PROFILES["benchmark"]
-    assert cfg.odom_time_offset_s == "auto" and cfg.odom_time_offset_scans == 600
+    assert cfg.time_offset.offset_s == "auto" and cfg.time_offset.scans == 600
     assert estimate_odometry_offset(log, cfg) == pytest.approx(offset_s, abs=0.015)
 
 
@@ -28,7 +28,7 @@ def test_mit_killian_maps_with_the_benchmark_profile(freiburg_dir: Path, tmp_pat
     assert options == {"range_max_m": 51.0}  # its "no return" is written as ~51.1 m
     log = load_log(freiburg_dir / log_file, **options)
     assert len(log) == 17480 and log.range_max_m == 51.0
-    row = map_log(freiburg_dir / log_file, PROFILES["benchmark"].with_(odom_time_offset_s=None), tmp_path,
+    row = map_log(freiburg_dir / log_file, PROFILES["benchmark"].with_({"time_offset.offset_s": None}), tmp_path,
                   max_scans=300, **options)
     assert row["scans"] == 300 and row["updates"] > 50 and row["path_m"] > 10
     assert (tmp_path / "map.png").stat().st_size > 10_000 and (tmp_path / "map.json").exists()

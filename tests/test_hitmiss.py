@@ -37,8 +37,8 @@ def test_each_scan_counts_a_cell_once_and_hits_win() -> None:
 
 def test_the_option_runs_and_checks() -> None:
     log, true = synthetic_log(scans=160, seed=0, beams=361)
-    res = run(log, PROFILES["benchmark"].with_(match_min_hit_ratio=0.3))
+    res = run(log, PROFILES["benchmark"].with_({"proposal.matcher.field.min_hit_ratio": 0.3}))
     err = np.hypot(*(res.pose[:, :2] - true[:, :2]).T)
     assert float(np.sqrt(np.mean(err**2))) < 0.03
-    with pytest.raises(ValueError, match="match_min_hit_ratio"):
-        SlamConfig(match_min_hit_ratio=0.0)
+    with pytest.raises(ValueError, match="min_hit_ratio"):
+        SlamConfig().with_({"proposal.matcher.field.source": "hits", "proposal.matcher.field.min_hit_ratio": 0.0})

@@ -98,7 +98,7 @@ def test_neff_marks_resampling():
         update_scans=np.array([2, 4, 6]),
         neff=np.array([100.0, 20.0, 80.0]),
         resampled=np.array([False, True, False]),
-        config=SimpleNamespace(particles=100, resample_threshold=0.25),
+        config=SimpleNamespace(particles=100, resample=SimpleNamespace(threshold=0.25)),
     )
     fig = plot_neff(result)
     ax = fig.axes[0]

@@ -14,23 +14,23 @@ from pfslam.eval.published import ODOMETRY_CHECK, PUBLISHED, published_rows
 from pfslam.slam import PROFILES, SlamConfig
 
 
-def test_ablations_are_the_differing_fields_grouped_by_first_word():
+def test_ablations_are_the_differing_settings_grouped_by_section():
     a = SlamConfig()
-    b = a.with_(motion="se2", noise=0.01, noise_per_motion=(0.1, 0.1, 0.1), resampler="systematic",
-                resample_threshold=0.5, seed=7)
+    b = a.with_({"motion.model": "se2", "motion.noise.std": 0.01, "motion.noise.per_motion": (0.1, 0.1, 0.1),
+                 "resample.method": "systematic", "resample.threshold": 0.5}, seed=7)
     groups = ablations(a, b)
     assert [(g.name, g.fields) for g in groups] == [
-        ("motion", ("motion",)), ("noise", ("noise", "noise_per_motion")),
-        ("resample", ("resample_threshold",)), ("resampler", ("resampler",)),
-    ]  # seed is never ablated; resampler and resample_threshold are different words
+        ("motion", ("motion.model",)), ("motion.noise", ("motion.noise.std", "motion.noise.per_motion")),
+        ("resample", ("resample.method", "resample.threshold")),
+    ]  # seed is never ablated; the resampling's method and threshold are one section
     noise = groups[1]
-    assert noise.base == {"noise": 0.03, "noise_per_motion": None}
+    assert noise.base == {"motion.noise.std": 0.03, "motion.noise.per_motion": None}
     on = switched_on(a, noise)
-    assert (on.noise, on.noise_per_motion, on.motion) == (0.01, (0.1, 0.1, 0.1), "additive")
+    assert (on.motion.noise.std, on.motion.noise.per_motion, on.motion.model) == (0.01, (0.1, 0.1, 0.1), "additive")
     off = switched_off(b, noise)
-    assert (off.noise, off.noise_per_motion, off.motion, off.seed) == (0.03, None, "se2", 7)
+    assert (off.motion.noise.std, off.motion.noise.per_motion, off.motion.model, off.seed) == (0.03, None, "se2", 7)
     assert ablations(a, a) == []
-    assert noise.describe() == "noise: 0.03 → 0.01; noise_per_motion: None → (0.1, 0.1, 0.1)"
+    assert noise.describe() == "std: 0.03 → 0.01; per_motion: None → (0.1, 0.1, 0.1)"
 
 
 def test_ablations_of_the_profiles_rebuild_best_from_study():

@@ -74,7 +74,7 @@ def tiny():
     return log, _truth(pose, stamps)
 
 
-CONFIG = SlamConfig(particles=30, noise=1e-3, seed=0, map_half_width_m=6.0)
+CONFIG = SlamConfig(particles=30, seed=0).with_({"motion.noise.std": 1e-3, "map.half_width_m": 6.0})
 
 
 def test_run_and_report_writes_every_output_and_scores_against_truth(tiny, tmp_path):
@@ -87,7 +87,7 @@ def test_run_and_report_writes_every_output_and_scores_against_truth(tiny, tmp_p
         assert (tmp_path / name).stat().st_size > 0, name
     on_disk = json.loads((tmp_path / "metrics.json").read_text())
     assert on_disk["scans"] == N_SCANS and on_disk["particles"] == 30 and on_disk["profile"] == "test"
-    assert on_disk["config"]["particles"] == 30 and on_disk["config"]["noise"] == 1e-3
+    assert on_disk["config"]["particles"] == 30 and on_disk["config"]["motion"]["noise"]["std"] == 1e-3
     assert on_disk["log_info"] == {}
     assert on_disk["realtime_factor"] == pytest.approx(log.duration_s / on_disk["wall_s"])
     for key in ("ate_rmse_m", "ate_rmse_aligned_m", "final_pose_error_m", "map_precision", "map_recall", "map_f1",
@@ -134,10 +134,10 @@ def _parse(argv):
 
 def test_profile_and_explicit_options(tmp_path):
     args = _parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "study", "--particles", "7", "--seed", "0"])
-    cfg = config_from_args(args)
-    assert cfg == PROFILES["study"].with_(particles=7, seed=0)
+    cfg, name = config_from_args(args)
+    assert cfg == PROFILES["study"].with_(particles=7, seed=0) and name == "study"
     args = _parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "best"])
-    assert config_from_args(args) == PROFILES["best"]
+    assert config_from_args(args) == (PROFILES["best"], "best")
     with pytest.raises(SystemExit, match="unknown --profile"):
         config_from_args(_parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "nope"]))
 
@@ -167,7 +167,7 @@ def test_command_on_thor_files(tiny, tmp_path, capsys):
     assert main(_parse(argv)) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["scans"] == 40 and m["particles"] == 20 and m["profile"] == "study"
-    assert m["config"]["noise"] == 0.001 and "ate_rmse_m" not in m  # no truth for real THOR files
+    assert m["config"]["motion"]["noise"]["std"] == 0.001 and "ate_rmse_m" not in m  # no truth for real THOR files
     assert "40 scans, 20 particles" in capsys.readouterr().out  # the summary line
     stamps, poses = read_tum(out / "trajectory.tum")
     assert len(stamps) == 40

@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 
 from pfslam.eval.bench import synthetic_log
-from pfslam.geometry import se2_compose
+from pfslam.geometry import body_to_map_xy
 from pfslam.grid import GridSpec
 from pfslam.logs.log import ScanLog
 from pfslam.mapping import LogOddsMap
 from pfslam.robot import ThorHead
 from pfslam.scans import map_from_poses, scan_points_at, valid_hits_in_body
-from pfslam.slam import SlamConfig, run, scan_points
+from pfslam.scans import scan_points
+from pfslam.slam import SlamConfig, run
 
 
 @pytest.fixture(scope="module")
@@ -35,11 +36,11 @@ def test_scan_points_at_is_scan_points_with_the_logs_fields_and_the_config(thor)
         ref = scan_points(log.ranges_m[k], log.angles_rad, log.joints_rad[k], log.robot, log.range_min_m,
                           log.range_max_m, 0.1, 4.0)
         assert _same_points(scan_points_at(log, k), ref)
-    cfg = SlamConfig(range_min_m=0.5, range_max_m=3.0, ground_height_m=0.2, no_return_clear_m=2.0)
+    cfg = SlamConfig().with_({"scan": {"range_min_m": 0.5, "range_max_m": 3.0, "ground_height_m": 0.2, "no_return_clear_m": 2.0}})
     ref = scan_points(log.ranges_m[9], log.angles_rad, log.joints_rad[9], log.robot, 0.5, 3.0, 0.2, 2.0)
     assert _same_points(scan_points_at(log, 9, cfg), ref)
     # the matcher's range limit, as the filter applies it
-    cfg = SlamConfig(proposal="scanmatch", match_max_range_m=2.5)
+    cfg = SlamConfig().with_({"scan.max_hit_range_m": 2.5})
     ref = scan_points(log.ranges_m[9], log.angles_rad, log.joints_rad[9], log.robot, log.range_min_m, 2.5, 0.1, 4.0)
     assert _same_points(scan_points_at(log, 9, cfg), ref)
     # a planar laser has no joints
@@ -79,14 +80,14 @@ def test_valid_hits_in_body_of_a_longer_log(thor):
 def _reference_loop(log, poses, scans, cfg, snapshot_scans=()):
     # the glue the chapters had: LogOddsMap updates at known poses, points placed with se2_compose
     def in_world(pose, xy):
-        return se2_compose(pose, np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
+        return body_to_map_xy(pose, xy)
 
-    m = LogOddsMap(GridSpec.centred(cfg.resolution_m, cfg.map_half_width_m), step=cfg.logodds_step,
-                   logodds_min=cfg.logodds_min, logodds_max=cfg.logodds_max)
+    m = LogOddsMap(GridSpec.centred(cfg.map.resolution_m, cfg.map.half_width_m), step=cfg.map.logodds_step,
+                   logodds_min=cfg.map.logodds_min, logodds_max=cfg.map.logodds_max)
     snaps = []
     for k in scans:
         sp = scan_points(log.ranges_m[k], log.angles_rad, log.joints_rad[k], log.robot, log.range_min_m,
-                         log.range_max_m, cfg.ground_height_m, cfg.no_return_clear_m)
+                         log.range_max_m, cfg.scan.ground_height_m, cfg.scan.no_return_clear_m)
         p = poses[k]
         m.update(in_world(p, sp.origin_xy_m[None])[0], in_world(p, sp.vertices_xy_m), in_world(p, sp.hits_xy_m))
         if k in snapshot_scans:
@@ -94,8 +95,8 @@ def _reference_loop(log, poses, scans, cfg, snapshot_scans=()):
     return m, snaps
 
 
-@pytest.mark.parametrize("cfg", [SlamConfig(), SlamConfig(logodds_step=1.0, logodds_min=-2.0, logodds_max=30.0,
-                                                           map_half_width_m=2.0)])
+@pytest.mark.parametrize("cfg", [SlamConfig(), SlamConfig().with_({"map": {"logodds_step": 1.0, "logodds_min": -2.0, "logodds_max": 30.0,
+                                                                               "half_width_m": 2.0}})])
 def test_map_from_poses_equals_the_loop_it_replaces_cell_for_cell(thor, cfg):
     log, true = thor
     scans = range(0, len(log), 3)
@@ -116,8 +117,8 @@ def test_map_from_poses_at_the_filters_estimates_is_the_filters_map(thor):
     res = run(log, cfg)
     got, _ = map_from_poses(log, res.pose, [0, *res.update_scans.tolist()], cfg)
     assert got.spec == res.grid
-    # the filter places points with math.cos/sin, this with NumPy's: a cell may flip on a border
-    assert np.mean(got.logodds != res.logodds) < 1e-3
+    # one classifier and one body-to-map transform: the same map, cell for cell
+    assert np.array_equal(got.logodds, res.logodds)
 
 
 def test_map_from_poses_needs_one_pose_per_scan(thor):

@@ -6,7 +6,8 @@ import pytest
 from pfslam.eval.bench import ROOM_SEGMENTS, _room_path, synthetic_log
 from pfslam.geometry import se2_compose
 from pfslam.robot import PlanarLaser, ThorHead
-from pfslam.slam import PROFILES, SlamConfig, SlamResult, run, scan_points
+from pfslam.scans import scan_points
+from pfslam.slam import PROFILES, SlamConfig, SlamResult, run
 
 
 @pytest.fixture(scope="module")
@@ -34,9 +35,9 @@ def test_public_api():
 
 def test_study_defaults_are_the_papers():
     c = PROFILES["study"]
-    assert (c.particles, c.downsample, c.motion, c.noise, c.resample_threshold) == (2000, 2, "additive", 3e-2, 0.25)
-    assert (c.resampler, c.resolution_m, c.temperature, c.search) == ("stratified", 0.05, 1.0, None)
-    assert c.logodds_step == pytest.approx(np.log(4))
+    assert (c.particles, c.gating.every_scans, c.motion.model, c.motion.noise.std, c.resample.threshold) == (2000, 2, "additive", 3e-2, 0.25)
+    assert (c.resample.method, c.map.resolution_m, c.weighting.temperature, c.weighting.search) == ("stratified", 0.05, 1.0, None)
+    assert c.map.logodds_step == pytest.approx(np.log(4)) and c.estimate.method == "heaviest"
 
 
 @pytest.mark.parametrize("profile", ["study", "best"])
@@ -60,7 +61,7 @@ def test_end_to_end_beats_dead_reckoning_within_an_ate_bound(room, profile):
 def test_course_style_search_runs_and_tracks(room):
     log, true = room
     log = log.slice(0, 80)
-    res = run(log, SlamConfig(particles=40, noise=0.005, search=(0.05, 1, 0.01, 1)))
+    res = run(log, SlamConfig(particles=40).with_({"motion.noise.std": 0.005, "weighting.search": (0.05, 1, 0.01, 1)}))
     assert _ate(res.pose, true[:80]) < 0.06
     assert res.corr_max.max() > 500
 
@@ -68,7 +69,7 @@ def test_course_style_search_runs_and_tracks(room):
 def test_loop_bookkeeping(room):
     log, _ = room
     log = log.slice(0, 41)
-    res = run(log, SlamConfig(particles=50, downsample=2), snapshot_scans=[0, 10, 40])
+    res = run(log, SlamConfig(particles=50).with_({"gating.every_scans": 2}), snapshot_scans=[0, 10, 40])
     # updates on the study's "it % 2 == 0" with it = k + 1: scans 1, 3, 5, ...
     assert res.update_scans.tolist() == list(range(1, 41, 2))
     # one estimate per iteration plus one per update
@@ -79,7 +80,7 @@ def test_loop_bookkeeping(room):
     assert [s[0] for s in res.snapshots] == [0, 10, 40]
     assert not np.array_equal(res.snapshots[0][1], res.snapshots[2][1])
     assert {"wall_s", "predict_s", "update_s", "map_s", "resample_s"} <= set(res.timings)
-    res1 = run(log, SlamConfig(particles=10, downsample=1))
+    res1 = run(log, SlamConfig(particles=10).with_({"gating.every_scans": 1}))
     assert res1.update_scans.tolist() == list(range(1, 41))
 
 
@@ -126,18 +127,18 @@ def test_scan_points_drop_invalid_beams_and_floor_hits_and_keep_no_returns_as_fr
 
 
 def test_the_loop_classifies_beams_like_scan_points(room):
-    from pfslam.slam import _classify, _sensor_frames
+    from pfslam.scans import ScanClassifier, ScanConfig
 
     log, _ = room
     rng = np.random.default_rng(0)
     joints = np.c_[rng.uniform(-0.5, 0.5, len(log)), rng.uniform(0.0, 0.7, len(log))]
     thor = replace(log, robot=ThorHead(), joints_rad=joints)
-    d, t = _sensor_frames(thor)
+    classifier = ScanClassifier(ScanConfig(range_min_m=0.1, range_max_m=30.0), thor.robot, thor.angles_rad)
     a = thor.angles_rad
     for k in (0, 17, 200):
         ref = scan_points(thor.ranges_m[k], a, joints[k], thor.robot, 0.1, 30.0, 0.1, 4.0)
-        got = _classify(thor.ranges_m[k], np.cos(a), np.sin(a), d[k], t[k], 0.93, 0.1, 30.0, 0.1, 4.0)
-        assert np.allclose(ref.hits_xy_m, got.hits_xy_m) and np.allclose(ref.vertices_xy_m, got.vertices_xy_m)
+        got = classifier.classify(thor.ranges_m[k], joints[k])
+        assert np.array_equal(ref.hits_xy_m, got.hits_xy_m) and np.array_equal(ref.vertices_xy_m, got.vertices_xy_m)
         # and both agree with the robot's own chain for the hits
         body = thor.robot.scan_to_body(thor.ranges_m[k], a, joints[k])
         keep = body[:, 2] + 0.93 >= 0.1
@@ -159,24 +160,16 @@ def test_clear_errors():
     log, _ = synthetic_log(scans=5)
     with pytest.raises(ValueError, match="particles"):
         SlamConfig(particles=0)
-    with pytest.raises(ValueError, match="noise"):
-        SlamConfig(noise=-0.1)
-    with pytest.raises(ValueError, match="noise"):
-        SlamConfig(noise=(0.1, 0.1))
-    with pytest.raises(ValueError, match="downsample"):
-        SlamConfig(downsample=0)
-    with pytest.raises(ValueError, match="motion"):
-        SlamConfig(motion="bicycle")
-    with pytest.raises(ValueError, match="resampler"):
-        SlamConfig(resampler="residual")
-    with pytest.raises(ValueError, match="temperature"):
-        SlamConfig(temperature=0.0)
-    with pytest.raises(ValueError, match="resample_threshold"):
-        SlamConfig(resample_threshold=1.5)
+    for path, value, word in [("motion.noise.std", -0.1, "noise"), ("motion.noise.std", (0.1, 0.1), "noise"),
+                              ("gating.every_scans", 0, "every_scans"), ("motion.model", "bicycle", "model"),
+                              ("resample.method", "residual", "method"), ("weighting.temperature", 0.0, "temperature"),
+                              ("resample.threshold", 1.5, "threshold")]:
+        with pytest.raises(ValueError, match=word):
+            SlamConfig().with_({path: value})
     with pytest.raises(ValueError, match="NaN"):
         run(replace(log, ranges_m=np.full_like(log.ranges_m, np.nan)), SlamConfig(particles=5))
     with pytest.raises(ValueError, match="range limits"):
-        run(log, SlamConfig(particles=5, range_min_m=5.0, range_max_m=1.0))
+        run(log, SlamConfig(particles=5).with_({"scan.range_min_m": 5.0, "scan.range_max_m": 1.0}))
 
 
 def test_progress_bar_counts_scans(room, capsys):

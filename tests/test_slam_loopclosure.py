@@ -24,20 +24,22 @@ def _ate(pose, true):
     return float(np.sqrt(np.mean(np.sum((pose[:, :2] - true[:, :2]) ** 2, axis=1))))
 
 
-LOOP = dict(loop_closure=True, loop_submap_nodes=6, loop_min_gap_nodes=12, loop_every=1)
+LOOP = {"pose_graph.enabled": True, "pose_graph.submap_nodes": 6, "pose_graph.constraints.min_gap_nodes": 12,
+        "pose_graph.constraints.every": 1}
 
 
 def test_defaults_are_off():
     c = SlamConfig()
-    assert (c.loop_closure, c.prior_xy_m, c.prior_yaw_rad, c.odom_time_offset_s) == (False, None, None, None)
+    m = c.proposal.matcher
+    assert (c.pose_graph.enabled, m.prior_xy_m, m.prior_yaw_rad, c.time_offset.offset_s) == (False, None, None, None)
     for name in ("study", "best"):
-        assert not PROFILES[name].loop_closure and PROFILES[name].odom_time_offset_s is None
+        assert not PROFILES[name].pose_graph.enabled and PROFILES[name].time_offset.offset_s is None
 
 
 @pytest.mark.slow
 def test_poses_at_every_scan_follow_the_graph_nodes(room):
     log, true = room
-    res = run(log, PROFILES["scanmatch"].with_(**LOOP))
+    res = run(log, PROFILES["scanmatch"].with_(LOOP))
     g = res.graph
     assert g is not None and len(g.node_scans) == len(res.update_scans) + 1 and g.node_scans[0] == 0
     assert g.stats["attempts"] > 0 and g.stats["accepted"] > 0 and len(g.loop_edges) > 0
@@ -60,14 +62,14 @@ def test_poses_at_every_scan_follow_the_graph_nodes(room):
 def test_no_accepted_closure_gives_the_plain_track(room):
     log, _ = room
     plain = run(log.slice(0, 150), PROFILES["scanmatch"])
-    graph = run(log.slice(0, 150), PROFILES["scanmatch"].with_(**LOOP, loop_min_score=1.0))
+    graph = run(log.slice(0, 150), PROFILES["scanmatch"].with_({**LOOP, "pose_graph.constraints.matcher.min_score": 1.0}))
     assert graph.graph is not None and graph.graph.stats["accepted"] == 0
     assert np.allclose(graph.pose, plain.pose, atol=1e-9)
 
 
 def test_snapshots_are_built_from_the_nodes(room):
     log, _ = room
-    res = run(log.slice(0, 120), PROFILES["scanmatch"].with_(**LOOP), snapshot_scans=[0, 60, 119])
+    res = run(log.slice(0, 120), PROFILES["scanmatch"].with_(LOOP), snapshot_scans=[0, 60, 119])
     assert [k for k, _, _ in res.snapshots] == [0, 60, 119]
     known = [int(np.count_nonzero(lo)) for _, lo, _ in res.snapshots]
     assert known[0] < known[1] < known[2]
@@ -81,26 +83,26 @@ def test_snapshots_are_built_from_the_nodes(room):
 def test_a_time_offset_in_the_odometry_is_found_and_undone(room):
     log, true = room
     late = dataclasses.replace(log, odom_pose=shift_odometry(log.stamps_s, log.odom_pose, 0.1))  # 0.1 s ahead
-    res = run(late, PROFILES["benchmark"].with_(odom_time_offset_s="auto", odom_time_offset_scans=240))
+    res = run(late, PROFILES["benchmark"].with_({"time_offset": {"offset_s": "auto", "scans": 240}}))
     assert res.odom_time_offset_s == pytest.approx(-0.1, abs=0.031)
-    fixed = run(late, PROFILES["benchmark"].with_(odom_time_offset_s=-0.1))
+    fixed = run(late, PROFILES["benchmark"].with_({"time_offset.offset_s": -0.1}))
     assert fixed.odom_time_offset_s == -0.1 and "offset_s" in fixed.timings
 
 
 @pytest.mark.parametrize(
     "change, word",
     [
-        (dict(loop_closure=True, particles=5), "loop_closure"),
-        (dict(loop_closure=True, match_map="logodds"), "loop_closure"),
-        (dict(loop_kernel="tukey"), "loop_kernel"),
-        (dict(loop_min_score=1.5), "loop_min_score"),
-        (dict(loop_gate_sigmas=0.0), "loop_gate_sigmas"),
-        (dict(prior_xy_m=0.0), "prior_xy_m"),
-        (dict(odom_time_offset_s="later"), "odom_time_offset_s"),
-        (dict(odom_time_offset_s=float("nan")), "odom_time_offset_s"),
+        ({"pose_graph.enabled": True, "particles": 5}, "pose_graph.enabled"),
+        ({"pose_graph.enabled": True, "proposal.matcher.field.source": "logodds"}, "pose_graph.enabled"),
+        ({"pose_graph.optimization.kernel": "tukey"}, "kernel"),
+        ({"pose_graph.constraints.matcher.min_score": 1.5}, "min_score"),
+        ({"pose_graph.constraints.gate_sigmas": 0.0}, "gate_sigmas"),
+        ({"proposal.matcher.prior_xy_m": 0.0}, "prior_xy_m"),
+        ({"time_offset.offset_s": "later"}, "offset_s"),
+        ({"time_offset.offset_s": float("nan")}, "offset_s"),
     ],
 )
 def test_clear_errors(change, word):
-    base = PROFILES["scanmatch"] if change.get("loop_closure") else SlamConfig()
+    base = PROFILES["scanmatch"] if change.get("pose_graph.enabled") else SlamConfig()
     with pytest.raises(ValueError, match=word):
-        base.with_(**change)
+        base.with_(change)

@@ -8,7 +8,8 @@ import pytest
 from pfslam.eval.bench import synthetic_log
 from pfslam.geometry import se2_compose
 from pfslam.grid import GridSpec
-from pfslam.slam import PROFILES, HitCounts, SlamConfig, run
+from pfslam.frontend.hitmiss import HitCounts
+from pfslam.slam import PROFILES, SlamConfig, run
 
 
 @pytest.fixture(scope="module")
@@ -22,11 +23,11 @@ def _ate(pose, true):
 
 def test_defaults_leave_the_study_alone():
     c = SlamConfig()
-    assert (c.update_travel_m, c.update_turn_rad, c.proposal, c.match_map) == (None, None, "none", "logodds")
-    assert not c.gated and PROFILES["study"] == c
-    assert not PROFILES["best"].gated and PROFILES["best"].proposal == "none"
+    assert (c.gating.travel_m, c.gating.turn_rad, c.proposal.kind, c.proposal.matcher.field.source) == (None, None, "motion", "logodds")
+    assert not c.gating.by_motion and PROFILES["study"] == c
+    assert not PROFILES["best"].gating.by_motion and PROFILES["best"].proposal.kind == "motion"
     b = PROFILES["benchmark"]
-    assert b.gated and b.proposal == "scanmatch" and b.match_map == "hits"
+    assert b.gating.by_motion and b.proposal.kind == "scanmatch" and b.proposal.matcher.field.source == "hits"
 
 
 @pytest.mark.parametrize("particles", [1, 5])
@@ -44,14 +45,14 @@ def test_several_noise_free_particles_track_exactly_like_one(room):
     log, _ = room
     log = log.slice(0, 120)
     one = run(log, PROFILES["benchmark"])
-    five = run(log, PROFILES["benchmark"].with_(particles=5, noise=0.0, noise_per_motion=None))
+    five = run(log, PROFILES["benchmark"].with_({"motion.noise.std": 0.0, "motion.noise.per_motion": None}, particles=5))
     assert np.array_equal(one.pose, five.pose) and np.array_equal(one.logodds, five.logodds)
     assert np.allclose(five.neff, 5.0)
 
 
 def test_gating_updates_exactly_when_the_odometry_has_moved_enough(room):
     log, _ = room
-    cfg = PROFILES["benchmark"].with_(update_travel_m=0.3, update_turn_rad=0.15)
+    cfg = PROFILES["benchmark"].with_({"gating.travel_m": 0.3, "gating.turn_rad": 0.15})
     res = run(log.slice(0, 120), cfg)
     inc = log.odom_increment_body()
     moved, want = np.zeros(3), []
@@ -81,7 +82,7 @@ def test_several_particles_are_deterministic_and_seeded(room):
 @pytest.mark.slow
 def test_the_logodds_map_can_feed_the_matcher_but_the_hit_counts_do_better(room):
     log, true = room
-    logodds = run(log, PROFILES["benchmark"].with_(match_map="logodds"))
+    logodds = run(log, PROFILES["benchmark"].with_({"proposal.matcher.field.source": "logodds", "proposal.matcher.field.min_hit_ratio": None}))
     hits = run(log, PROFILES["benchmark"])
     dr = log.odom_pose - log.odom_pose[0]
     assert _ate(hits.pose, true) < 0.5 * _ate(logodds.pose, true) < 0.5 * _ate(dr, true)
@@ -101,14 +102,16 @@ def test_hit_counts_grow_with_the_map_and_saturate():
 @pytest.mark.parametrize(
     "change, word",
     [
-        (dict(proposal="gmapping"), "proposal"),
-        (dict(match_map="counts"), "match_map"),
-        (dict(update_travel_m=-0.1), "update_travel_m"),
-        (dict(update_turn_rad=math.inf), "update_turn_rad"),
-        (dict(match_sigma_m=0.0), "match_sigma_m"),
-        (dict(match_max_iters=-1), "match_max_iters"),
+        ({"proposal.kind": "gmapping"}, "kind"),
+        ({"proposal.matcher.field.source": "counts"}, "source"),
+        ({"gating.travel_m": -0.1}, "travel_m"),
+        ({"gating.turn_rad": math.inf}, "turn_rad"),
+        ({"proposal.matcher.field.sigma_m": 0.0}, "sigma_m"),
+        ({"proposal.matcher.climb.max_iters": -1}, "max_iters"),
+        ({"gating.travel_m": 0.2}, "noise_at"),  # gating without the noise at updates
+        ({"proposal.kind": "scanmatch"}, "max_hit_range_m"),  # the matcher's reach
     ],
 )
 def test_clear_errors(change, word):
     with pytest.raises(ValueError, match=word):
-        SlamConfig(**change)
+        SlamConfig().with_(change)

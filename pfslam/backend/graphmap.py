@@ -251,6 +251,7 @@ class GraphMapper:
         _, vxy, vyaw = self._gate_cache
         moved = se2_compose(t_c, self.poses[m]) - self.poses[m]
         dyaw = abs(math.remainder(float(t_c[2]), 2 * math.pi))
+        assert c.constraints.gate_sigmas is not None  # the caller checks
         k = float(c.constraints.gate_sigmas)
         return bool(math.hypot(moved[0], moved[1]) <= k * math.sqrt(vxy[a]) + c.constraints.consistency_xy_m
                     and dyaw <= k * math.sqrt(vyaw[a]) + c.constraints.consistency_yaw_rad)

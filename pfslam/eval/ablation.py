@@ -1,11 +1,12 @@
 """Ablations: what each difference between two configurations (the study's and the best) is worth.
 
 The differences are read from the two frozen configurations themselves, never listed by hand, so an
-ablation table stays right while the profiles change: :func:`ablations` compares every field of
-``base`` and ``target`` and groups fields that belong together by the word before their first
-underscore (``noise`` and ``noise_per_motion`` form one group, ``resampler`` stands alone). Each group is
-then switched *on* alone (``base`` with the group's values from ``target``) and *off* alone (``target``
-with the group's values from ``base``) by :func:`switched_on` and :func:`switched_off`.
+ablation table stays right while the profiles change: :func:`ablations` compares every setting of
+``base`` and ``target`` (:meth:`pfslam.config.SlamConfig.leaves`) and groups the settings that differ
+by the section that holds them (``motion.noise.std`` and ``motion.noise.per_motion`` form the group
+``motion.noise``; ``motion.model`` is the group ``motion``; ``resample.method`` is ``resample``). Each
+group is then switched *on* alone (``base`` with the group's values from ``target``) and *off* alone
+(``target`` with the group's values from ``base``) by :func:`switched_on` and :func:`switched_off`.
 
 :func:`score_simulated` and :func:`score_relations` run :func:`pfslam.slam.run` and score it (ATE and
 map F1 against ground truth; the benchmark's relation error), without drawing any figure.
@@ -13,7 +14,6 @@ map F1 against ground truth; the benchmark's relation error), without drawing an
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -25,20 +25,20 @@ if TYPE_CHECKING:
     from ..sim.truth import Truth
     from ..slam import SlamConfig, SlamResult
 
-#: Fields that are not part of a method (the seed only picks the random numbers).
+#: Settings that are not part of a method (the seed only picks the random numbers).
 NOT_ABLATED = ("seed",)
 
 
 @dataclass(frozen=True)
 class Ablation:
-    """One group of fields in which two configurations differ.
+    """One group of settings in which two configurations differ.
 
     Attributes
     ----------
     name : str
-        The group's name (the common first word of its fields).
+        The group's name: the dotted path of the section that holds its settings.
     base, target : dict
-        ``{field: value}`` of the group in the base (study) and target (best) configuration.
+        ``{dotted path: value}`` of the group in the base (study) and target (best) configuration.
     """
 
     name: str
@@ -47,16 +47,16 @@ class Ablation:
 
     @property
     def fields(self) -> tuple[str, ...]:
-        """The fields of the group, in the configuration's order."""
+        """The settings of the group (dotted paths), in the configuration's order."""
         return tuple(self.base)
 
     def describe(self) -> str:
-        """``"field: base → target"`` for each field, joined by ``"; "``.
+        """``"setting: base → target"`` for each setting (its path within the group), joined by ``"; "``.
 
-        >>> Ablation("motion", {"motion": "additive"}, {"motion": "se2"}).describe()
-        'motion: additive → se2'
+        >>> Ablation("motion", {"motion.model": "additive"}, {"motion.model": "se2"}).describe()
+        'model: additive → se2'
         """
-        return "; ".join(f"{k}: {short(self.base[k])} → {short(self.target[k])}" for k in self.fields)
+        return "; ".join(f"{k.removeprefix(self.name + '.')}: {short(self.base[k])} → {short(self.target[k])}" for k in self.fields)
 
 
 def short(value: Any) -> str:
@@ -72,56 +72,55 @@ def short(value: Any) -> str:
     return str(value)
 
 
-def ablations(base: Any, target: Any, exclude: Iterable[str] = NOT_ABLATED) -> list[Ablation]:
-    """The groups of fields in which two configurations of one dataclass type differ.
+def ablations(base: SlamConfig, target: SlamConfig, exclude: Iterable[str] = NOT_ABLATED) -> list[Ablation]:
+    """The groups of settings in which two configurations differ, one group per section.
 
     Parameters
     ----------
-    base, target : dataclass instances of the same type
+    base, target : SlamConfig
         E.g. ``PROFILES["study"]`` and ``PROFILES["best"]``.
     exclude : iterable of str
-        Fields never ablated (default: the seed).
+        Settings (dotted paths) never ablated (default: the seed).
 
     Returns
     -------
     list of Ablation
-        In the order of the first field of each group in the dataclass.
+        In the order of the first setting of each group in the configuration.
 
     Examples
     --------
-    >>> from pfslam.slam import SlamConfig
+    >>> from pfslam.config import SlamConfig
     >>> a = SlamConfig()
-    >>> b = a.with_(motion="se2", noise=0.01, noise_per_motion=0.1, temperature=5.0, seed=3)
+    >>> b = a.with_({"motion.model": "se2", "motion.noise.std": 0.01, "motion.noise.per_motion": 0.1,
+    ...              "weighting.temperature": 5.0}, seed=3)
     >>> [(g.name, g.fields) for g in ablations(a, b)]
-    [('motion', ('motion',)), ('noise', ('noise', 'noise_per_motion')), ('temperature', ('temperature',))]
+    [('motion', ('motion.model',)), ('motion.noise', ('motion.noise.std', 'motion.noise.per_motion')), ('weighting', ('weighting.temperature',))]
     """
-    if type(base) is not type(target) or not dataclasses.is_dataclass(base):
-        raise TypeError(f"ablations needs two configurations of one dataclass type, got {type(base)} and {type(target)}")
+    if type(base) is not type(target) or not hasattr(base, "leaves"):
+        raise TypeError(f"ablations needs two SlamConfig, got {type(base)} and {type(target)}")
     skip = set(exclude)
+    theirs = dict(target.leaves())
     groups: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
-    for f in dataclasses.fields(base):
-        if f.name in skip:
+    for path, a in base.leaves():
+        b = theirs[path]
+        if path in skip or a == b:
             continue
-        a, b = getattr(base, f.name), getattr(target, f.name)
-        if a == b:
-            continue
-        key = f.name.split("_", 1)[0]
-        ga, gb = groups.setdefault(key, ({}, {}))
-        ga[f.name], gb[f.name] = a, b
+        ga, gb = groups.setdefault(path.rpartition(".")[0] or path, ({}, {}))
+        ga[path], gb[path] = a, b
     return [Ablation(name, ga, gb) for name, (ga, gb) in groups.items()]
 
 
-def switched_on(base: Any, ablation: Ablation) -> Any:
+def switched_on(base: SlamConfig, ablation: Ablation) -> SlamConfig:
     """``base`` with the group's values of the target: the improvement switched on alone.
 
     Raises ``ValueError`` (from the configuration's own checks) when that combination is invalid.
     """
-    return dataclasses.replace(base, **ablation.target)
+    return base.with_(ablation.target)
 
 
-def switched_off(target: Any, ablation: Ablation) -> Any:
+def switched_off(target: SlamConfig, ablation: Ablation) -> SlamConfig:
     """``target`` with the group's values of the base: the improvement switched off alone."""
-    return dataclasses.replace(target, **ablation.base)
+    return target.with_(ablation.base)
 
 
 def _timed_run(log: ScanLog, config: SlamConfig) -> tuple[SlamResult, float, float]:
@@ -147,7 +146,7 @@ def score_simulated(log: ScanLog, truth: Truth, config: SlamConfig) -> dict[str,
     result, wall, cpu = _timed_run(log, config)
     true_pose = truth_for_scans(truth, result.stamps_s)
     scores = map_scores(result.logodds, result.grid, truth.occupied, truth.grid, truth_observed=truth.observed,
-                        occupied_threshold=float(config.occupied_threshold))
+                        occupied_threshold=float(config.map.occupied_threshold))
     return {"ate_rmse_m": ate_rmse(result.pose, true_pose), "map_f1": float(scores["f1"]),
             "wall_s": wall, "cpu_s": cpu, "result": result}
 
@@ -174,9 +173,9 @@ def score_relations(log: ScanLog, relations: Relations, config: SlamConfig) -> d
 #: Options tried for the Freiburg logs that the ``"benchmark"`` profile does not use, each with the
 #: values it was measured with (switched on alone from the profile by :func:`benchmark_variants`).
 BENCHMARK_TRIED: dict[str, dict[str, Any]] = {
-    "motion prior (σ 5 cm, 0.02 rad)": {"prior_xy_m": 0.05, "prior_yaw_rad": 0.02},
-    "loop closure": {"loop_closure": True, "match_min_hit_ratio": None},
-    "denser updates (0.1 m, 0.05 rad)": {"update_travel_m": 0.1, "update_turn_rad": 0.05},
+    "motion prior (σ 5 cm, 0.02 rad)": {"proposal.matcher.prior_xy_m": 0.05, "proposal.matcher.prior_yaw_rad": 0.02},
+    "loop closure": {"pose_graph.enabled": True, "proposal.matcher.field.min_hit_ratio": None},
+    "denser updates (0.1 m, 0.05 rad)": {"gating.travel_m": 0.1, "gating.turn_rad": 0.05},
 }
 
 
@@ -187,17 +186,17 @@ def benchmark_variants(target: SlamConfig, base: SlamConfig, tried: dict[str, di
     off alone (``"without <group>"``), and each option of ``tried`` (default :data:`BENCHMARK_TRIED`)
     switched on alone (``"with <name>"``; combinations the configuration refuses are left out).
 
-    >>> from pfslam.slam import SlamConfig
-    >>> a = SlamConfig(proposal="scanmatch", match_map="hits", particles=1)
-    >>> list(benchmark_variants(a.with_(odom_time_offset_s="auto"), a, {"prior": {"prior_xy_m": 0.1}}))
-    ['profile', 'base', 'without odom', 'with prior']
+    >>> from pfslam.profiles import PROFILES
+    >>> a = PROFILES["scanmatch"]
+    >>> list(benchmark_variants(a.with_({"time_offset.offset_s": "auto"}), a, {"prior": {"proposal.matcher.prior_xy_m": 0.1}}))
+    ['profile', 'base', 'without time_offset', 'with prior']
     """
     out: dict[str, Any] = {"profile": target, "base": base}
     for g in ablations(base, target):
         out[f"without {g.name}"] = switched_off(target, g)
     for name, change in (BENCHMARK_TRIED if tried is None else tried).items():
         try:
-            out[f"with {name}"] = dataclasses.replace(target, **change)
+            out[f"with {name}"] = target.with_(change)
         except ValueError:
             continue
     return out

@@ -205,7 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.map is not None:
         from ..data import data_dir as find_data_dir
-        from ..slam import PROFILES
+        from ..profiles import PROFILES
 
         root = find_data_dir(args.data_dir)
         if root is None:
@@ -219,7 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.profile is None:
             row = odometry_baseline(log_path, rel_path, args.angle_convention)
         else:
-            from ..slam import PROFILES
+            from ..profiles import PROFILES
 
             cfg = PROFILES[args.profile]
             if args.particles is not None:
