@@ -2,7 +2,8 @@ import json
 
 import numpy as np
 
-from pfslam.eval.bench import kernel_inputs, ray_cast_segments, synthetic_log
+from pfslam.eval.bench import kernel_inputs
+from pfslam.sim.room import ray_cast_segments, synthetic_log
 from pfslam.cli import main as cli_main
 from pfslam.likelihood import map_correlation, map_correlation_reference
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pfslam.eval.bench import synthetic_log
+from pfslam.sim.room import synthetic_log
 from pfslam.grid import GridSpec
 from pfslam.frontend.hitmiss import HitMissCounts, trace_misses
 from pfslam.slam import PROFILES, SlamConfig, run

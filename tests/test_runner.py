@@ -169,6 +169,14 @@ def test_command_on_thor_files(tiny, tmp_path, capsys):
     assert m["scans"] == 40 and m["particles"] == 20 and m["profile"] == "study"
     assert m["config"]["motion"]["noise"]["std"] == 0.001 and "ate_rmse_m" not in m  # no truth for real THOR files
     assert "40 scans, 20 particles" in capsys.readouterr().out  # the summary line
+    # the configuration written beside the metrics runs the same again with --config
+    again = tmp_path / "again"
+    argv2 = ["--lidar", str(lidar), "--joint", str(joint), "--out", str(again), "--config", str(out / "config.toml"),
+             "--max-scans", "40", "--no-progress"]
+    assert main(_parse(argv2)) == 0
+    m2 = json.loads((again / "metrics.json").read_text())
+    assert m2["config"] == m["config"] and m2["profile"] == "config.toml"
+    assert (again / "trajectory.tum").read_text() == (out / "trajectory.tum").read_text()
     stamps, poses = read_tum(out / "trajectory.tum")
     assert len(stamps) == 40
     assert np.abs(poses[:, :2] - log.odom_pose[:40, :2]).max() < 0.2

@@ -3,7 +3,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pfslam.eval.bench import synthetic_log
+from pfslam.sim.room import synthetic_log
 from pfslam.geometry import body_to_map_xy
 from pfslam.grid import GridSpec
 from pfslam.logs.log import ScanLog

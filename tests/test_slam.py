@@ -3,7 +3,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pfslam.eval.bench import ROOM_SEGMENTS, _room_path, synthetic_log
+from pfslam.sim.room import ROOM_SEGMENTS, _room_path, synthetic_log
 from pfslam.geometry import se2_compose
 from pfslam.robot import PlanarLaser, ThorHead
 from pfslam.scans import scan_points

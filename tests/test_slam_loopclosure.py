@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pfslam.eval.bench import synthetic_log
+from pfslam.sim.room import synthetic_log
 from pfslam.geometry import se2_compose
 from pfslam.eval.metrics import ate_rmse
 from pfslam.slam import PROFILES, SlamConfig, run

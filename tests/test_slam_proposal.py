@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pfslam.eval.bench import synthetic_log
+from pfslam.sim.room import synthetic_log
 from pfslam.geometry import se2_compose
 from pfslam.grid import GridSpec
 from pfslam.frontend.hitmiss import HitCounts
