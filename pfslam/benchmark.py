@@ -45,23 +45,15 @@ TARGETS_M: dict[str, float] = {"intel": 0.057, "mit-csail": 0.054, "fr079": 0.06
 
 
 def load_log(path: str | os.PathLike[str], angle_convention: str | None = None, range_max_m: float | None = None) -> ScanLog:
-    """A ``.clf`` or ``.bag`` log by its suffix.
+    """A log by its suffix: :func:`pfslam.logs.open_log` (kept under this name for the chapters).
 
     ``angle_convention`` (``"bag"`` / ``"degree"``) is passed to the reader; ``None`` keeps each reader's
     default (the bag's stored angles; the ``"bag"`` convention for CARMEN FLASER lines). ``range_max_m``
-    (bags only) overrides the stored range maximum.
+    overrides the stored range maximum.
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".clf":
-        from .logs.carmen import read_clf
+    from .logs import open_log
 
-        return read_clf(path) if angle_convention is None else read_clf(path, angle_convention=angle_convention)
-    if suffix == ".bag":
-        from .logs.rosbag import read_bag
-
-        return read_bag(path, angle_convention=angle_convention, range_max_m=range_max_m)
-    raise ValueError(f"{path}: unknown log type {suffix!r}; expected .clf or .bag")
+    return open_log(path, angle_convention=angle_convention, range_max_m=range_max_m)
 
 
 def _scores(log: ScanLog, poses: Any, relations_path: str | os.PathLike[str]) -> dict[str, Any]:

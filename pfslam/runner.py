@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import json
 import math
 import sys
@@ -51,11 +50,6 @@ if TYPE_CHECKING:
     from .sim.truth import Truth
     from .slam import SlamConfig, SlamResult
 
-#: Readers of ``--log`` files by suffix: (module, function).
-LOG_READERS: dict[str, tuple[str, str]] = {
-    ".clf": ("pfslam.logs.carmen", "read_clf"),
-    ".bag": ("pfslam.logs.rosbag", "read_bag"),
-}
 #: Travelled-distance windows of the RPE written to ``metrics.json``, metres.
 RPE_DISTANCES_M = (1.0, 5.0, 10.0)
 DEFAULT_PROFILE = "best"
@@ -64,19 +58,11 @@ DEFAULT_PROFILE = "best"
 # --- inputs -------------------------------------------------------------------------------------
 
 
-def read_log(path: str | Path) -> ScanLog:
-    """Read a ``.clf`` or ``.bag`` log with the reader for its suffix."""
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in LOG_READERS:
-        raise ValueError(f"{path}: unknown log type {suffix!r}; pfslam reads {sorted(LOG_READERS)}")
-    module_name, func = LOG_READERS[suffix]
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as e:
-        raise RuntimeError(f"{path}: the reader for {suffix} logs ({module_name}) is not available: {e}") from e
-    log: ScanLog = getattr(module, func)(path)
-    return log
+def read_log(path: str | Path, scan_topic: str | None = None, odom_topic: str | None = None) -> ScanLog:
+    """A ``--log`` file read by :func:`pfslam.logs.open_log` (the reader for its suffix)."""
+    from .logs import open_log
+
+    return open_log(path, scan_topic=scan_topic, odom_topic=odom_topic)
 
 
 def truth_for_scans(truth: Truth, stamps_s: np.ndarray, tol_s: float = 1e-6) -> np.ndarray:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pfslam.errors import InputError
 from pfslam.logs.carmen import flaser_angles, read_clf
 from pfslam.logs.rosbag import read_bag, yaw_from_quaternion
 
@@ -87,7 +88,8 @@ def test_small_bag(small_bag: Path) -> None:
     assert np.allclose(log.stamps_s - T0, [0.5, 1.25, 2.5], atol=1e-6)
     assert np.allclose(log.angles_rad, [-np.pi / 2, -np.pi / 6, np.pi / 6, np.pi / 2], atol=1e-6)
     assert log.ranges_m.dtype == np.float32
-    assert log.ranges_m[:, 3].tolist() == [0.0, 1.0, 2.0]
+    assert np.isnan(log.ranges_m[0, 3]) and log.ranges_m[1:, 3].tolist() == [1.0, 2.0]  # a zero range is invalid
+    assert log.info["repairs"]["ranges_zero"] == 1
     assert log.range_max_m == 80.0 and abs(log.range_min_m - 0.1) < 1e-7
     # yaw 3 -> -3 is +0.283 rad through pi, then -3 -> -2 is +1.
     u = 2 * np.pi - 6.0
@@ -119,21 +121,36 @@ def test_bag_without_mount_and_missing_topic(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("keep", [0.2, 0.6, 0.95])
-def test_truncated_bag_is_a_clear_error(small_bag: Path, tmp_path: Path, keep: float) -> None:
+def test_truncated_bag_is_read_to_its_cut_or_one_clear_error(small_bag: Path, tmp_path: Path, keep: float) -> None:
     data = small_bag.read_bytes()
     cut = tmp_path / "cut.bag"
     cut.write_bytes(data[: int(len(data) * keep)])
-    with pytest.raises(ValueError, match=r"cut\.bag: cannot read the bag"):
-        read_bag(cut)
+    try:
+        log = read_bag(cut)
+    except InputError as e:
+        assert "cut.bag: cannot read the bag" in str(e) and "\n" not in str(e)
+    else:
+        assert len(log) <= 3 and any("cut.bag: the file is cut; read up to byte" in w for w in log.info["warnings"])
+
+
+def test_not_a_bag(tmp_path: Path) -> None:
+    path = tmp_path / "text.bag"
+    path.write_text("hello\n")
+    with pytest.raises(InputError, match="not a ROS 1 bag"):
+        read_bag(path)
 
 
 @pytest.mark.realdata
-def test_truncated_real_bag(freiburg_dir: Path, tmp_path: Path) -> None:
+def test_truncated_real_bag_yields_what_is_whole(freiburg_dir: Path, tmp_path: Path) -> None:
     data = (freiburg_dir / "mit-csail.orig.bag").read_bytes()
     cut = tmp_path / "mit-csail.orig.bag"
     cut.write_bytes(data[: len(data) // 2])
-    with pytest.raises(ValueError, match="cannot read the bag"):
-        read_bag(cut)
+    log = read_bag(cut)
+    whole = read_bag(freiburg_dir / "mit-csail.orig.bag")
+    assert 800 < len(log) < 1100  # the bag's messages are in time order: its first half of the scans
+    assert np.array_equal(log.ranges_m, whole.ranges_m[: len(log)], equal_nan=True)
+    assert log.info["repairs"]["scans_cut"] == 1
+    assert any(w.startswith(f"{cut}: the file is cut; read up to byte") for w in log.info["warnings"])
 
 
 @pytest.mark.realdata
@@ -143,7 +160,7 @@ def test_mit_csail_clf_and_bag_are_the_same_log(freiburg_dir: Path) -> None:
     assert clf.name == bag.name == "mit-csail"
     assert len(clf) == len(bag) == 1988 and clf.ranges_m.shape == bag.ranges_m.shape == (1988, 361)
     assert np.max(np.abs(clf.stamps_s - bag.stamps_s)) < 1e-6
-    assert np.array_equal(clf.ranges_m, bag.ranges_m)
+    assert np.array_equal(clf.ranges_m, bag.ranges_m, equal_nan=True)
     assert np.max(np.abs(clf.angles_rad - bag.angles_rad)) < 1e-6
     assert np.max(np.abs(clf.odom_pose[:, :2] - bag.odom_pose[:, :2])) < 1e-6
     assert np.max(np.abs(clf.odom_pose[:, 2] - bag.odom_pose[:, 2])) < 1e-9

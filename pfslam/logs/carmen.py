@@ -9,11 +9,17 @@ A ``.clf`` file is one message a line, the first token naming the message. pfsla
   laser_x laser_y laser_θ robot_x robot_y robot_θ tv rv forward_safety side_safety turn_axis
   ipc_timestamp host logger_timestamp`` — a laser with its angles, its maximum range and the laser and
   robot poses (their difference is the laser mount).
+* ``RAWLASER1 … RAWLASER4 type start_angle fov resolution max_range accuracy remission_mode n r_1 … r_n
+  m e_1 … e_m ipc_timestamp host logger_timestamp`` — a laser with its angles and maximum range and no
+  pose (the odometry comes from ODOM lines, which the file must then have).
 * ``ODOM x y θ tv rv accel ipc_timestamp host logger_timestamp`` — wheel odometry.
 
 Lines starting with ``#`` and ``PARAM`` lines are skipped (``PARAM robot_frontlaser_offset X`` gives the
 FLASER mount offset when present); every other message type is skipped and counted in
-``log.info["skipped_messages"]``.
+``log.info["skipped_messages"]``; a line that is not a CARMEN message at all is skipped, counted in
+``info["unreadable_lines"]`` and warned about. The laser used is FLASER if the file has any, else
+ROBOTLASER1, else RAWLASER (``laser=`` chooses). Lines whose beam count or angles differ keep their
+own angles (``ScanLog.angles_rad`` of shape ``(K, B)``).
 
 Conventions (the same as :func:`pfslam.logs.rosbag.read_bag`, so that ``mit-csail.clf`` and
 ``mit-csail.orig.bag`` load to the same log):
@@ -30,10 +36,13 @@ Conventions (the same as :func:`pfslam.logs.rosbag.read_bag`, so that ``mit-csai
   81.91 m (mit-csail, fr079) or 81.83 m (intel), and no real return in these logs is above 52 m, so a
   reading ``>= 80 m`` is "no return" under the :class:`ScanLog` rule. ROBOTLASER1 uses its own
   ``max_range`` field.
-* **Errors**: a line with a wrong field count or a field that is not a number raises ``ValueError``
-  naming the file, the line number and the field, except a truncated *last* line (a log cut while
-  writing), which is skipped and counted in ``info["truncated_last_line"]``. Laser or ODOM stamps that
-  do not increase strictly raise ``ValueError`` naming both lines (none of the Freiburg logs has any).
+* **Repairs** (:mod:`pfslam.logs.repair`; ``info["repairs"]`` and one sentence each in
+  ``info["warnings"]``): laser stamps that go back or repeat (the line dropped), ODOM lines out of order,
+  repeated or jumping, invalid ranges, an unusable ``max_range``; a truncated *last* line (a log cut
+  while writing) is skipped, counted in ``info["truncated_last_line"]`` and warned about with the line
+  where the whole file stops.
+* **Errors** (:class:`~pfslam.errors.InputError`): a line with a wrong field count or a field that is not
+  a number, naming the file, the line number and the field; ranges in millimetres, angles in degrees.
 """
 
 from __future__ import annotations
@@ -41,13 +50,25 @@ from __future__ import annotations
 import os
 from collections import Counter
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from ..geometry import se2_relative
 from ..robot import PlanarLaser
 from .log import ScanLog
+from .repair import (
+    check_beam_angles,
+    check_ranges_units,
+    note,
+    note_odometry_span,
+    repair_odometry,
+    repair_ranges,
+    repair_scan_stamps,
+    stack_beams,
+)
 
 F64 = NDArray[np.float64]
 
@@ -55,13 +76,14 @@ F64 = NDArray[np.float64]
 FLASER_RANGE_MIN_M = 0.1
 FLASER_RANGE_MAX_M = 80.0
 ANGLE_CONVENTIONS = ("bag", "degree")
-LASER_MESSAGES = ("FLASER", "ROBOTLASER1")
+LASER_MESSAGES = ("FLASER", "ROBOTLASER1", "RAWLASER")
 
 # Field counts after the message name.
 _FLASER_TAIL = 9  # x y θ odom_x odom_y odom_θ ipc_timestamp host logger_timestamp
 _ODOM_FIELDS = 9  # x y θ tv rv accel ipc_timestamp host logger_timestamp
 _RL1_HEAD = 7  # type start_angle fov resolution max_range accuracy remission_mode
 _RL1_TAIL = 14  # laser x y θ, robot x y θ, tv rv fwd side turn, ipc_timestamp host logger_timestamp
+_RAW_TAIL = 3  # ipc_timestamp host logger_timestamp (RAWLASER1 ... RAWLASER4)
 
 
 def flaser_angles(n_beams: int, angle_convention: str = "bag") -> F64:
@@ -146,18 +168,8 @@ def _floats(tokens: list[str], path: Path, lineno: int, what: str) -> F64:
             try:
                 float(tok)
             except ValueError:
-                raise ValueError(f"{path}:{lineno}: {what} field {k + 1} is not a number: {tok!r}") from None
+                raise InputError(f"{path}:{lineno}: {what} field {k + 1} is not a number: {tok!r}") from None
         raise
-
-
-def _check_increasing(stamps: list[float], lines: list[int], path: Path, what: str) -> None:
-    s = np.asarray(stamps)
-    if len(s) > 1 and not np.all(np.diff(s) > 0):
-        k = int(np.flatnonzero(np.diff(s) <= 0)[0])
-        raise ValueError(
-            f"{path}:{lines[k + 1]}: {what} time stamp {float(s[k + 1])!r} does not follow {float(s[k])!r} "
-            f"(line {lines[k]}); stamps must increase strictly"
-        )
 
 
 def read_clf(
@@ -191,20 +203,28 @@ def read_clf(
     """
     path = Path(path)
     if laser is not None and laser not in LASER_MESSAGES:
-        raise ValueError(f"laser must be one of {LASER_MESSAGES} or None, got {laser!r}")
+        raise InputError(f"laser must be one of {LASER_MESSAGES} or None, got {laser!r}")
     if angle_convention not in ANGLE_CONVENTIONS:
-        raise ValueError(f"angle_convention must be one of {ANGLE_CONVENTIONS}, got {angle_convention!r}")
-    with open(path, encoding="ascii", errors="replace") as f:
-        lines = f.read().splitlines()
+        raise InputError(f"angle_convention must be one of {ANGLE_CONVENTIONS}, got {angle_convention!r}")
+    try:
+        with open(path, encoding="ascii", errors="replace") as f:
+            lines = f.read().splitlines()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (IsADirectoryError, PermissionError) as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from None
     last = len(lines)
     while last > 0 and not lines[last - 1].strip():
         last -= 1
 
-    scans: dict[str, list[tuple[int, F64]]] = {"FLASER": [], "ROBOTLASER1": []}
+    # per laser line: (line, n, angle_min, angle_increment, range_max or NaN, ranges, laser pose, robot pose, stamp)
+    scans: dict[str, list[_LaserRow]] = {k: [] for k in LASER_MESSAGES}
     odom: list[tuple[int, F64]] = []
     skipped: Counter[str] = Counter()
+    unreadable: list[int] = []
     truncated = 0
     frontlaser_offset_m = 0.0
+    nan3 = np.full(3, np.nan)
     for lineno, line in enumerate(lines[:last], start=1):
         tok = line.split()
         if not tok or tok[0].startswith("#"):
@@ -222,9 +242,11 @@ def read_clf(
                 if is_last and (n < 0 or len(tok) < want):
                     truncated += 1
                     continue
-                raise ValueError(f"{path}:{lineno}: FLASER line has {len(tok) - 1} fields, expected {want - 1} for {n} beams")
+                raise InputError(f"{path}:{lineno}: FLASER line has {len(tok) - 1} fields, expected {want - 1} for {n} beams")
             # ranges, x y θ, odom x y θ, ipc_timestamp (host and logger_timestamp are not needed)
-            scans[kind].append((lineno, _floats(tok[2 : 2 + n + 7], path, lineno, "FLASER")))
+            v = _floats(tok[2 : 2 + n + 7], path, lineno, "FLASER")
+            a0, inc = _flaser_geometry(n, angle_convention, path, lineno)
+            scans[kind].append(_LaserRow(lineno, n, a0, inc, np.nan, v[:n], v[n : n + 3], v[n + 3 : n + 6], v[n + 6]))
         elif kind == "ROBOTLASER1":
             n = _beam_count(tok, 1 + _RL1_HEAD, path, lineno, kind, is_last)
             m = -1 if n < 0 else _beam_count(tok, 2 + _RL1_HEAD + n, path, lineno, kind, is_last)
@@ -233,82 +255,111 @@ def read_clf(
                 if is_last and (n < 0 or m < 0 or len(tok) < want):
                     truncated += 1
                     continue
-                raise ValueError(f"{path}:{lineno}: ROBOTLASER1 line has {len(tok) - 1} fields, expected {want - 1}")
+                raise InputError(f"{path}:{lineno}: ROBOTLASER1 line has {len(tok) - 1} fields, expected {want - 1}")
             head = _floats(tok[1 : 1 + _RL1_HEAD], path, lineno, "ROBOTLASER1")
-            ranges = _floats(tok[2 + _RL1_HEAD : 2 + _RL1_HEAD + n], path, lineno, "ROBOTLASER1")
+            beam_r = _floats(tok[2 + _RL1_HEAD : 2 + _RL1_HEAD + n], path, lineno, "ROBOTLASER1")
             tail = _floats(tok[3 + _RL1_HEAD + n + m : want - 2], path, lineno, "ROBOTLASER1")
-            scans[kind].append((lineno, np.concatenate([head, ranges, tail])))
+            check_beam_angles(float(head[1]), float(head[3]), n, f"{path}:{lineno}: ROBOTLASER1")
+            scans[kind].append(_LaserRow(lineno, n, head[1], head[3], head[4], beam_r, tail[0:3], tail[3:6], tail[11]))
+        elif kind.startswith("RAWLASER") and kind[8:] in ("1", "2", "3", "4"):
+            n = _beam_count(tok, 1 + _RL1_HEAD, path, lineno, kind, is_last)
+            m = -1 if n < 0 else _beam_count(tok, 2 + _RL1_HEAD + n, path, lineno, kind, is_last)
+            want = 3 + _RL1_HEAD + n + m + _RAW_TAIL
+            if n < 0 or m < 0 or len(tok) != want:
+                if is_last and (n < 0 or m < 0 or len(tok) < want):
+                    truncated += 1
+                    continue
+                raise InputError(f"{path}:{lineno}: {kind} line has {len(tok) - 1} fields, expected {want - 1}")
+            head = _floats(tok[1 : 1 + _RL1_HEAD], path, lineno, kind)
+            beam_r = _floats(tok[2 + _RL1_HEAD : 2 + _RL1_HEAD + n], path, lineno, kind)
+            stamp = _floats(tok[3 + _RL1_HEAD + n + m : 4 + _RL1_HEAD + n + m], path, lineno, kind)[0]
+            check_beam_angles(float(head[1]), float(head[3]), n, f"{path}:{lineno}: {kind}")
+            scans["RAWLASER"].append(_LaserRow(lineno, n, head[1], head[3], head[4], beam_r, nan3, nan3, stamp))
         elif kind == "ODOM":
             if len(tok) != 1 + _ODOM_FIELDS:
                 if is_last and len(tok) < 1 + _ODOM_FIELDS:
                     truncated += 1
                     continue
-                raise ValueError(f"{path}:{lineno}: ODOM line has {len(tok) - 1} fields, expected {_ODOM_FIELDS}")
+                raise InputError(f"{path}:{lineno}: ODOM line has {len(tok) - 1} fields, expected {_ODOM_FIELDS}")
             v = _floats(tok[1:8], path, lineno, "ODOM")
             odom.append((lineno, v[[0, 1, 2, 6]]))
-        else:
+        elif kind.isidentifier() and kind.isupper():
             skipped[kind] += 1
+        else:
+            unreadable.append(lineno)
 
     if laser is None:
-        laser = "FLASER" if scans["FLASER"] or not scans["ROBOTLASER1"] else "ROBOTLASER1"
+        laser = next((k for k in LASER_MESSAGES if scans[k]), "FLASER")
     rows = scans[laser]
     if not rows:
-        raise ValueError(f"{path}: no {laser} lines")
-    lns = [r[0] for r in rows]
-    widths = {len(r[1]) for r in rows}
-    if len(widths) > 1:
-        first = len(rows[0][1])
-        bad = next(r[0] for r in rows if len(r[1]) != first)
-        raise ValueError(f"{path}:{bad}: {laser} beam count differs from the first {laser} line (line {rows[0][0]})")
-    a = np.stack([r[1] for r in rows])
+        raise InputError(f"{path}: no {laser} lines" + (f" (nor {', '.join(LASER_MESSAGES[1:])})" if laser == "FLASER" else ""))
+    what = f"{path} {laser}"
+    info: dict[str, Any] = {"format": "carmen"}
+    if truncated:
+        note(info, {"scans_cut": 1, "stopped_at": f"line {last - 1} (line {last} is cut)"}, str(path))
+    if unreadable:
+        info.setdefault("warnings", []).append(
+            f"{path}: {len(unreadable)} lines are not CARMEN messages, skipped (the first: line {unreadable[0]})"
+        )
 
+    stamps = np.array([r.stamp for r in rows])
+    keep, counts = repair_scan_stamps(stamps)
+    note(info, counts, what)
+    rows = [r for r, k in zip(rows, keep) if k]
+    stamps = stamps[keep]
+    ranges, angles, geometries = stack_beams([r.ranges for r in rows], [r.angle_min for r in rows],
+                                             [r.angle_increment for r in rows])  # fmt: skip
+    info["geometries"] = geometries
+    laser_pose = np.stack([r.laser_pose for r in rows])
+    robot_pose = np.stack([r.robot_pose for r in rows])
     if laser == "FLASER":
-        n = a.shape[1] - 7
-        ranges = a[:, :n]
-        laser_pose, robot_pose, stamps = a[:, n : n + 3], a[:, n + 3 : n + 6], a[:, n + 6]
-        angles = flaser_angles(n, angle_convention)
         rmin, rmax = FLASER_RANGE_MIN_M, FLASER_RANGE_MAX_M
         robot = PlanarLaser(mount_x_m=frontlaser_offset_m)
     else:
-        n = a.shape[1] - _RL1_HEAD - 12
-        start, res, max_range = a[0, 1], a[0, 3], a[0, 4]
-        ranges = a[:, _RL1_HEAD : _RL1_HEAD + n]
-        tail = a[:, _RL1_HEAD + n :]
-        laser_pose, robot_pose, stamps = tail[:, 0:3], tail[:, 3:6], tail[:, 11]
-        angles = start + res * np.arange(n, dtype=np.float64)
-        rmin, rmax = 0.0, float(max_range)
-        mount = se2_relative(robot_pose[0], laser_pose[0])
-        robot = PlanarLaser(mount_x_m=float(mount[0]), mount_y_m=float(mount[1]), mount_yaw_rad=float(mount[2]))
-    del laser_pose
+        rmin, rmax = 0.0, float(np.nanmedian([r.range_max for r in rows]))
+        if laser == "ROBOTLASER1":
+            mount = se2_relative(robot_pose[0], laser_pose[0])
+            robot = PlanarLaser(mount_x_m=float(mount[0]), mount_y_m=float(mount[1]), mount_yaw_rad=float(mount[2]))
+        else:
+            robot = PlanarLaser()
     if range_max_m is not None:
         rmax = float(range_max_m)
-    _check_increasing(stamps.tolist(), lns, path, laser)
+    ranges, rmax, counts = repair_ranges(ranges, rmin, rmax)
+    counts["ranges_nan"] -= geometries["padding"]
+    note(info, counts, what)
+    check_ranges_units(ranges, what)
 
     clamped = 0
     if odom:
         o = np.stack([r[1] for r in odom])
-        _check_increasing(o[:, 3].tolist(), [r[0] for r in odom], path, "ODOM")
-        odom_pose, before, after = interpolate_odometry(o[:, 3], o[:, :3], stamps)
+        o_t, o_p, counts = repair_odometry(o[:, 3], o[:, :3])
+        note(info, counts, f"{path} ODOM")
+        odom_pose, before, after = interpolate_odometry(o_t, o_p, stamps)
         clamped = before + after
+        note(info, {"odom_clamped_scans": clamped}, what)
+        note_odometry_span(info, stamps, o_t, what)
         source = "ODOM lines interpolated at the scan stamps"
+    elif laser == "RAWLASER":
+        raise InputError(f"{path}: RAWLASER lines carry no odometry and the file has no ODOM lines")
     else:
-        odom_pose = robot_pose.copy()
+        _t, odom_pose, counts = repair_odometry(stamps, robot_pose)
+        note(info, counts, what)
         odom_pose[:, 2] = np.unwrap(odom_pose[:, 2])
         source = f"odometry pose of the {laser} lines"
 
-    info = {
-        "format": "carmen",
+    info.update({
         "laser": laser,
         "odometry_source": source,
-        "angle_convention": angle_convention if laser == "FLASER" else "from ROBOTLASER1 lines",
+        "angle_convention": angle_convention if laser == "FLASER" else f"from {laser} lines",
         "skipped_messages": dict(sorted(skipped.items())),
+        "unreadable_lines": len(unreadable),
         "unused_laser_lines": sum(len(v) for k, v in scans.items() if k != laser),
         "truncated_last_line": truncated,
         "odom_clamped_scans": clamped,
-    }
+    })  # fmt: skip
     return ScanLog(
         stamps_s=np.ascontiguousarray(stamps),
-        ranges_m=ranges.astype(np.float32),
+        ranges_m=ranges,
         angles_rad=angles,
         odom_pose=odom_pose,
         range_min_m=rmin,
@@ -319,16 +370,37 @@ def read_clf(
     )
 
 
+class _LaserRow(NamedTuple):
+    line: int
+    n: int
+    angle_min: float
+    angle_increment: float
+    range_max: float
+    ranges: F64
+    laser_pose: F64
+    robot_pose: F64
+    stamp: float
+
+
+def _flaser_geometry(n: int, angle_convention: str, path: Path, lineno: int) -> tuple[float, float]:
+    """``(angle_min, angle_increment)`` of an ``n``-beam FLASER line (:func:`flaser_angles`)."""
+    if n < 2:
+        raise InputError(f"{path}:{lineno}: FLASER line has {n} beams; at least 2 are needed")
+    if angle_convention == "degree" and n % 2 == 0:
+        return -np.pi / 2, np.pi / n
+    return -np.pi / 2, np.pi / (n - 1)
+
+
 def _beam_count(tok: list[str], index: int, path: Path, lineno: int, kind: str, is_last: bool) -> int:
     """The integer count at ``tok[index]``; ``-1`` if the last line was cut before it."""
     if index >= len(tok):
         if is_last:
             return -1
-        raise ValueError(f"{path}:{lineno}: {kind} line ends before its beam count (field {index})")
+        raise InputError(f"{path}:{lineno}: {kind} line ends before its beam count (field {index})")
     try:
         n = int(tok[index])
     except ValueError:
-        raise ValueError(f"{path}:{lineno}: {kind} beam count (field {index}) is not an integer: {tok[index]!r}") from None
+        raise InputError(f"{path}:{lineno}: {kind} beam count (field {index}) is not an integer: {tok[index]!r}") from None
     if n < 0:
-        raise ValueError(f"{path}:{lineno}: {kind} beam count (field {index}) is negative: {n}")
+        raise InputError(f"{path}:{lineno}: {kind} beam count (field {index}) is negative: {n}")
     return n

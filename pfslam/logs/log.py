@@ -24,8 +24,11 @@ class ScanLog:
     ranges_m : (K, B) ndarray of float32
         Ranges in metres. ``NaN`` or values outside ``[range_min_m, range_max_m)`` are invalid;
         values ``>= range_max_m`` are "no return" (free space along the beam, no hit).
-    angles_rad : (B,) ndarray of float64
-        Beam angles in the sensor frame, counter-clockwise from its x axis.
+    angles_rad : (B,) or (K, B) ndarray of float64
+        Beam angles in the sensor frame, counter-clockwise from its x axis: one row for every scan, or,
+        when the geometry varies per scan (an interlaced laser whose ``angle_min`` cycles, scans of
+        180 and 181 beams), one row per scan, a scan with fewer beams padded with ``NaN`` angles and
+        ``NaN`` ranges. :meth:`beam_angles` gives scan ``k``'s row either way.
     odom_pose : (K, 3) ndarray of float64
         Odometry pose ``[x_m, y_m, yaw_rad]`` of the body in the odometry frame at each scan stamp,
         yaw unwrapped (continuous). Row 0 is where dead reckoning starts.
@@ -58,10 +61,9 @@ class ScanLog:
             raise ValueError(f"{self.name}: the log has no scans")
         if self.ranges_m.ndim != 2 or self.ranges_m.shape[0] != k:
             raise ValueError(f"{self.name}: ranges_m has shape {self.ranges_m.shape}, expected ({k}, B)")
-        if self.angles_rad.shape != (self.ranges_m.shape[1],):
-            raise ValueError(
-                f"{self.name}: angles_rad has shape {self.angles_rad.shape}, expected ({self.ranges_m.shape[1]},)"
-            )
+        b = self.ranges_m.shape[1]
+        if self.angles_rad.shape not in ((b,), (k, b)):
+            raise ValueError(f"{self.name}: angles_rad has shape {self.angles_rad.shape}, expected ({b},) or ({k}, {b})")
         if self.odom_pose.shape != (k, 3):
             raise ValueError(f"{self.name}: odom_pose has shape {self.odom_pose.shape}, expected ({k}, 3)")
         if not np.all(np.isfinite(self.odom_pose)):
@@ -81,6 +83,15 @@ class ScanLog:
 
     def __len__(self) -> int:
         return len(self.stamps_s)
+
+    @property
+    def per_scan_angles(self) -> bool:
+        """Whether the beam angles vary per scan (``angles_rad`` is ``(K, B)``)."""
+        return self.angles_rad.ndim == 2
+
+    def beam_angles(self, k: int) -> F64:
+        """``(B,)`` beam angles of scan ``k``, radians (``NaN`` for padding beams of a shorter scan)."""
+        return self.angles_rad[k] if self.angles_rad.ndim == 2 else self.angles_rad
 
     @property
     def duration_s(self) -> float:
@@ -106,7 +117,7 @@ class ScanLog:
         return ScanLog(
             stamps_s=self.stamps_s[s],
             ranges_m=self.ranges_m[s],
-            angles_rad=self.angles_rad,
+            angles_rad=self.angles_rad[s] if self.angles_rad.ndim == 2 else self.angles_rad,
             odom_pose=self.odom_pose[s],
             range_min_m=self.range_min_m,
             range_max_m=self.range_max_m,
