@@ -58,7 +58,7 @@ def scan_points_at(log: ScanLog, k: int, config: SlamConfig | None = None) -> Sc
     rmax = log.range_max_m if cfg.range_max_m is None else cfg.range_max_m
     if cfg.proposal == "scanmatch":  # farther hits are no returns for the matcher and its map
         rmax = min(rmax, cfg.match_max_range_m)
-    return scan_points(log.ranges_m[k], log.angles_rad, _joints(log, k), log.robot, rmin, rmax,
+    return scan_points(log.ranges_m[k], log.beam_angles(k), _joints(log, k), log.robot, rmin, rmax,
                        cfg.ground_height_m, cfg.no_return_clear_m)  # fmt: skip
 
 
@@ -82,7 +82,7 @@ def valid_hits_in_body(log: ScanLog, k: int) -> tuple[F64, F64]:
     """
     r = log.ranges_m[k].astype(np.float64)
     ok = (r >= log.range_min_m) & (r < log.range_max_m)
-    points = log.robot.scan_to_body(r[ok], log.angles_rad[ok], _joints(log, k))
+    points = log.robot.scan_to_body(r[ok], log.beam_angles(k)[ok], _joints(log, k))
     return points, points[:, 2] + log.robot.com_height_m
 
 

@@ -757,8 +757,9 @@ def run(
     estimate = ESTIMATORS[cfg.estimate]
     offsets = None if cfg.search is None else offset_grid(*cfg.search)
     snaps_wanted = set() if snapshot_scans is None else {int(s) for s in snapshot_scans}
-    angles = np.asarray(log.angles_rad, dtype=np.float64)
+    angles = np.asarray(log.angles_rad, dtype=np.float64)  # (B,), or (K, B) when the geometry varies per scan
     cos_a, sin_a = np.cos(angles), np.sin(angles)
+    per_scan = angles.ndim == 2
     frame_d, frame_t = _sensor_frames(log)
     com = log.robot.com_height_m
     scanmatch = cfg.proposal == "scanmatch"
@@ -778,8 +779,8 @@ def run(
 
     def points(k: int) -> ScanPoints:
         return _classify(
-            log.ranges_m[k], cos_a, sin_a, frame_d[k], frame_t[k], com,
-            rmin, rmax_used, cfg.ground_height_m, cfg.no_return_clear_m,
+            log.ranges_m[k], cos_a[k] if per_scan else cos_a, sin_a[k] if per_scan else sin_a, frame_d[k], frame_t[k],
+            com, rmin, rmax_used, cfg.ground_height_m, cfg.no_return_clear_m,
         )  # fmt: skip
 
     grid_map = LogOddsMap(
