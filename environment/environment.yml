@@ -77,6 +77,7 @@ dependencies:
       - platformdirs==4.14.10
       - playwright==1.66.0
       - pluggy==1.7.0
+      - pooch==1.9.0
       - prompt-toolkit==3.0.53
       - psutil==7.2.2
       - ptyprocess==0.7.0

@@ -16,6 +16,9 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
+from .errors import InputError
 from .export import read_tum
 from .metrics import read_relations, relation_errors
 
@@ -30,10 +33,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def evaluate_files(relations: Path, trajectory: Path, stamp_tol_s: float = 1e-4) -> dict[str, float | int]:
-    """Relation scores of a TUM trajectory file (the keys of :meth:`RelationErrors.summary`)."""
-    stamps, poses = read_tum(trajectory)
-    return relation_errors(stamps, poses, read_relations(relations), stamp_tol_s=stamp_tol_s).summary()
+def evaluate_files(
+    relations: Path, trajectory: Path, stamp_tol_s: float = 1e-4, report: dict | None = None
+) -> dict[str, float | int]:
+    """Relation scores of a TUM trajectory file (the keys of :meth:`RelationErrors.summary`).
+
+    ``report``, when given, receives ``non_unit_quaternions`` (:func:`pfslam.export.read_tum`) and
+    ``median_stamp_offset_s``: the median distance from a relation stamp to the nearest trajectory stamp
+    (about 0 when the stamps are the same clock; a constant when they are all off).
+    """
+    if not (stamp_tol_s >= 0) or not math.isfinite(stamp_tol_s):
+        raise InputError(f"--stamp-tol must be a non-negative number of seconds, got {stamp_tol_s!r}")
+    stamps, poses = read_tum(trajectory, report)
+    rel = read_relations(relations)
+    if report is not None:
+        order = np.sort(stamps)
+        q = np.concatenate([rel.t1_s, rel.t2_s])
+        i = np.clip(np.searchsorted(order, q), 1, len(order) - 1) if len(order) > 1 else np.zeros(len(q), int)
+        near = np.minimum(np.abs(order[i] - q), np.abs(order[np.maximum(i - 1, 0)] - q))
+        report["median_stamp_offset_s"] = float(np.median(near))
+    return relation_errors(stamps, poses, rel, stamp_tol_s=stamp_tol_s).summary()
+
+
+def evaluation_warnings(scores: dict[str, float | int], report: dict, what: str, stamp_tol_s: float) -> list[str]:
+    """Warnings of ``pfslam evaluate``: non-unit quaternions, under half of the relations matched."""
+    out = []
+    if report.get("non_unit_quaternions"):
+        out.append(f"{what}: {report['non_unit_quaternions']} quaternions are not unit length; normalised")
+    used, total = int(scores["relations_used"]), int(scores["relations_used"]) + int(scores["relations_missing"])
+    if 0 < used < 0.5 * total:
+        out.append(f"{what}: only {used} of {total} relations match a trajectory stamp (within --stamp-tol "
+                   f"{stamp_tol_s:g} s; the median distance to the nearest stamp is "
+                   f"{report.get('median_stamp_offset_s', float('nan')):.3g} s): the scores describe that part only")  # fmt: skip
+    return out
 
 
 def format_scores(s: dict[str, float | int]) -> str:
@@ -50,25 +82,38 @@ def format_scores(s: dict[str, float | int]) -> str:
 
 
 def json_safe(d: dict) -> dict:
-    """A copy with NaN and infinities replaced by ``None`` (strict JSON has no NaN)."""
-    out: dict = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out[k] = json_safe(v)
-        elif isinstance(v, float) and not math.isfinite(v):
-            out[k] = None
-        else:
-            out[k] = v
-    return out
+    """A copy with NaN and infinities replaced by ``None`` (strict JSON has no NaN), in nested dicts and lists.
+
+    >>> json_safe({"a": float("nan"), "b": [1.0, float("inf"), {"c": float("-inf")}], "d": (2.0, float("nan"))})
+    {'a': None, 'b': [1.0, None, {'c': None}], 'd': [2.0, None]}
+    """
+    return {k: _json_value(v) for k, v in d.items()}
+
+
+def _json_value(v: object) -> object:
+    if isinstance(v, dict):
+        return json_safe(v)
+    if isinstance(v, (list, tuple)):
+        return [_json_value(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``pfslam evaluate``; exit status 1 when no relation could be scored."""
-    scores = evaluate_files(args.relations, args.trajectory, args.stamp_tol)
+    report: dict = {}
+    scores = evaluate_files(args.relations, args.trajectory, args.stamp_tol, report)
+    warnings = evaluation_warnings(scores, report, str(args.trajectory), args.stamp_tol)
+    for w in warnings:
+        print(f"pfslam: warning: {w}", file=sys.stderr)
     print(format_scores(scores))
     if args.json is not None:
-        args.json.write_text(json.dumps(json_safe(scores), indent=2, allow_nan=False) + "\n")
+        data = dict(scores, warnings=warnings, **report)
+        args.json.write_text(json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n")
     if scores["relations_used"] == 0:
-        print(f"no relation of {args.relations} matches a stamp of {args.trajectory}", file=sys.stderr)
+        print(f"pfslam: no relation of {args.relations} matches a stamp of {args.trajectory} (within --stamp-tol "
+              f"{args.stamp_tol:g} s; the median distance to the nearest stamp is "
+              f"{report.get('median_stamp_offset_s', float('nan')):.3g} s)", file=sys.stderr)  # fmt: skip
         return 1
     return 0

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .errors import InputError
 from .geometry import wrap_angle
 from .grid import GridSpec
 
@@ -57,33 +58,49 @@ def write_tum(path: str | Path, stamps_s: ArrayLike, poses: ArrayLike) -> Path:
     return path
 
 
-def read_tum(path: str | Path) -> tuple[F64, F64]:
+def read_tum(path: str | Path, report: dict | None = None) -> tuple[F64, F64]:
     """Read a TUM trajectory: ``(stamps_s (K,), poses (K, 3) [x_m, y_m, yaw_rad])``.
 
     Lines starting with ``#`` and blank lines are skipped. The yaw is the rotation about z of the
     quaternion (for a 3-D trajectory, the yaw of its roll-pitch-yaw decomposition); ``z`` is dropped.
-    A line without 8 numbers raises ``ValueError`` naming the file and line.
+    A quaternion whose norm is off 1 by more than 1e-3 is normalised first and counted in
+    ``report["non_unit_quaternions"]`` (when a ``report`` dict is given). A missing file, a line without
+    8 numbers, a non-finite value or a zero quaternion raises :class:`~pfslam.errors.InputError` (a
+    ``ValueError``) naming the file and line.
     """
     path = Path(path)
     rows: list[list[float]] = []
-    with path.open("r", encoding="utf-8") as f:
-        for n, line in enumerate(f, start=1):
-            s = line.strip()
-            if not s or s.startswith("#"):
-                continue
-            parts = s.replace(",", " ").split()
-            if len(parts) != 8:
-                raise ValueError(f"{path}:{n}: expected 8 numbers 't x y z qx qy qz qw', got {len(parts)}")
-            try:
-                rows.append([float(x) for x in parts])
-            except ValueError:
-                raise ValueError(f"{path}:{n}: not a number in {s!r}") from None
+    lines: list[int] = []
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read a TUM trajectory: {e}") from None
+    for n, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = s.replace(",", " ").split()
+        if len(parts) != 8:
+            raise InputError(f"{path}:{n}: expected 8 numbers 't x y z qx qy qz qw', got {len(parts)}")
+        try:
+            rows.append([float(x) for x in parts])
+        except ValueError:
+            raise InputError(f"{path}:{n}: not a number in {s!r}") from None
+        lines.append(n)
     if not rows:
-        raise ValueError(f"{path}: no poses in the file")
+        raise InputError(f"{path}: no poses in the file")
     a = np.array(rows)
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{path}: non-finite values")
-    qx, qy, qz, qw = a[:, 4], a[:, 5], a[:, 6], a[:, 7]
+        raise InputError(f"{path}:{lines[int(np.argmin(np.isfinite(a).all(axis=1)))]}: non-finite values")
+    q = a[:, 4:8]
+    norm = np.linalg.norm(q, axis=1)
+    if np.any(norm < 1e-9):
+        raise InputError(f"{path}:{lines[int(np.argmax(norm < 1e-9))]}: the quaternion is zero (no rotation is given)")
+    if report is not None:
+        report["non_unit_quaternions"] = int(np.sum(np.abs(norm - 1.0) > 1e-3))
+    qx, qy, qz, qw = (q / norm[:, None]).T
     yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy**2 + qz**2))
     return a[:, 0], np.column_stack([a[:, 1], a[:, 2], wrap_angle(yaw)])
 

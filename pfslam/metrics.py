@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
+from .errors import InputError
 from .geometry import se2_compose, se2_relative, wrap_angle
 from .grid import GridSpec
 
@@ -361,27 +362,33 @@ def read_relations(path: str | Path) -> Relations:
     """Read a relations file: lines ``t1 t2 x y z roll pitch yaw`` (metres, radians).
 
     Blank lines and lines starting with ``#`` are skipped; ``z``, ``roll`` and ``pitch`` are ignored
-    (the benchmark is planar). A malformed line raises ``ValueError`` naming the file and line.
+    (the benchmark is planar). A missing file or a malformed line raises
+    :class:`~pfslam.errors.InputError` (a ``ValueError``) naming the file and line.
     """
     path = Path(path)
     rows: list[list[float]] = []
-    with path.open("r", encoding="utf-8") as f:
-        for n, line in enumerate(f, start=1):
-            s = line.strip()
-            if not s or s.startswith("#"):
-                continue
-            parts = s.split()
-            if len(parts) != 8:
-                raise ValueError(f"{path}:{n}: expected 8 numbers 't1 t2 x y z roll pitch yaw', got {len(parts)}: {s!r}")
-            try:
-                v = [float(x) for x in parts]
-            except ValueError:
-                raise ValueError(f"{path}:{n}: not a number in {s!r}") from None
-            if not all(math.isfinite(x) for x in v):
-                raise ValueError(f"{path}:{n}: non-finite value in {s!r}")
-            rows.append(v)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read a relations file: {e}") from None
+    for n, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = s.split()
+        if len(parts) != 8:
+            raise InputError(f"{path}:{n}: expected 8 numbers 't1 t2 x y z roll pitch yaw', got {len(parts)}: {s!r}")
+        try:
+            v = [float(x) for x in parts]
+        except ValueError:
+            raise InputError(f"{path}:{n}: not a number in {s!r}") from None
+        if not all(math.isfinite(x) for x in v):
+            raise InputError(f"{path}:{n}: non-finite value in {s!r}")
+        rows.append(v)
     if not rows:
-        raise ValueError(f"{path}: no relations in the file")
+        raise InputError(f"{path}: no relations in the file")
     a = np.array(rows)
     return Relations(t1_s=a[:, 0], t2_s=a[:, 1], delta=a[:, [2, 3, 7]], source=str(path))
 

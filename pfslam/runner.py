@@ -25,6 +25,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 from collections.abc import Iterable
 from pathlib import Path
@@ -32,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .errors import InputError
 from .evaluate import json_safe
 from .export import write_map_pgm_yaml, write_tum
 from .metrics import (
@@ -53,6 +55,11 @@ if TYPE_CHECKING:
 #: Travelled-distance windows of the RPE written to ``metrics.json``, metres.
 RPE_DISTANCES_M = (1.0, 5.0, 10.0)
 DEFAULT_PROFILE = "best"
+#: The profile of ``pfslam run --log`` (planar logs) when ``--profile`` is not given: the one that maps
+#: planar logs today (``best`` stays at odometry level on them); the RBPF once it lands.
+PLANAR_PROFILE = "benchmark"
+#: Memory a particle takes in the loop (poses, weights, their copies and per-particle scores), bytes.
+BYTES_PER_PARTICLE = 256
 
 
 # --- inputs -------------------------------------------------------------------------------------
@@ -129,12 +136,49 @@ def write_report(
     ``map_recall``, ``map_f1``, ``rpe_<d>m_trans_rmse_m`` / ``rpe_<d>m_rot_rmse_deg`` and the
     dead-reckoning ``dr_ate_rmse_m``, ``dr_ate_rmse_aligned_m``, ``dr_final_pose_error_m``; with
     relations ``relations_*`` (:meth:`RelationErrors.summary`) and the dead-reckoning
-    ``dr_relations_trans_mean_m``, ``_trans_std_m``, ``_rot_mean_deg``, ``_rot_std_deg``. NaN is written as ``null``.
+    ``dr_relations_trans_mean_m``, ``_trans_std_m``, ``_rot_mean_deg``, ``_rot_std_deg``; ``warnings``: the
+    reader's (``log.info["warnings"]``) and the run's (:func:`run_warnings`). NaN is written as ``null``.
+
+    The files are written into a temporary folder beside ``out_dir`` that then replaces it whole
+    (:func:`pfslam.outdir.result_folder`): ``out_dir`` must be new, empty, or an earlier result.
     """
+    from .outdir import result_folder
+
+    with result_folder(out_dir) as tmp:
+        return _write_report(result, log, tmp, truth, relations, profile)
+
+
+def run_warnings(result: SlamResult, m: dict[str, Any]) -> list[str]:
+    """Warnings about a finished run's answer: every update skipped, most relations not matched.
+
+    >>> run_warnings(None, {"log": "x", "updates": 0, "skipped_updates": 5})  # doctest: +ELLIPSIS
+    ['x: every update was skipped (5 scans had no valid hit): the trajectory is the odometry...']
+    """
+    out = []
+    if m["updates"] == 0 and m["skipped_updates"] > 0:
+        out.append(f"{m['log']}: every update was skipped ({m['skipped_updates']} scans had no valid hit): the "
+                   "trajectory is the odometry and the map holds the first scan only")  # fmt: skip
+    elif m["skipped_updates"] > m["updates"]:
+        out.append(f"{m['log']}: {m['skipped_updates']} of {m['skipped_updates'] + m['updates']} updates were "
+                   "skipped (scans without a valid hit)")  # fmt: skip
+    if "relations_used" in m:
+        used, total = m["relations_used"], m["relations_used"] + m["relations_missing"]
+        if used < 0.5 * total:
+            out.append(f"{m['log']}: the estimate matched only {used} of {total} relations (stamps off, or a "
+                       "log cut short?); the relation scores describe that part only")  # fmt: skip
+    return out
+
+
+def _write_report(
+    result: SlamResult,
+    log: ScanLog,
+    out: Path,
+    truth: Truth | None,
+    relations: Relations | None,
+    profile: str | None,
+) -> dict[str, Any]:
     from .plotting import plot_error_over_time, plot_neff, plot_slam_map
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     est = np.asarray(result.pose)
     stamps = np.asarray(result.stamps_s)
     dr = dead_reckoning(log)
@@ -182,6 +226,7 @@ def write_report(
         for key in ("trans_mean_m", "trans_std_m", "rot_mean_deg", "rot_std_deg"):
             m["dr_relations_" + key] = drs["relations_" + key]
 
+    m["warnings"] = list(log.info.get("warnings", [])) + run_warnings(result, m)
     write_tum(out / "trajectory.tum", stamps, est)
     write_map_pgm_yaml(out / "map", result.logodds, result.grid)
     title = f"{log.name}: {m['particles']} particles" + (f", profile {profile}" if profile else "")
@@ -230,39 +275,80 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     src.add_argument("--lidar", type=Path, help="a THOR train_lidarK.mat (with --joint); no ground truth")
     src.add_argument("--joint", type=Path, help="the matching train_jointK.mat")
-    src.add_argument("--log", type=Path, help="a CARMEN .clf or ROS1 .bag log of a planar laser")
+    src.add_argument("--log", type=Path, help="a planar laser log: CARMEN .clf, ROS 1 .bag, ROS 2 .db3/.mcap (or bag folder)")
+    src.add_argument("--scan-topic", help="the LaserScan topic of a bag with more than one")
+    src.add_argument("--odom-topic", help="the Odometry topic of a bag with more than one")
     parser.add_argument("--relations", type=Path, help="benchmark relations to score the estimate with")
-    parser.add_argument("--profile", default=DEFAULT_PROFILE, help=f"named configuration (default {DEFAULT_PROFILE})")
+    parser.add_argument(
+        "--profile", default=None,
+        help=f"named configuration (default: {PLANAR_PROFILE} for --log, {DEFAULT_PROFILE} for THOR data)",
+    )  # fmt: skip
     parser.add_argument("--particles", type=int, help="number of particles (overrides the profile)")
     parser.add_argument("--seed", type=int, help="random seed (overrides the profile)")
     parser.add_argument("--noise", type=float, help="prediction noise std per scan (overrides the profile)")
     parser.add_argument("--downsample", type=int, help="one update every N scans (overrides the profile)")
     parser.add_argument("--max-scans", type=int, help="use only the first N scans (quick runs)")
     parser.add_argument("--snapshots", type=int, default=0, help="also draw the map at N evenly spaced scans")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--out", type=Path, required=True,
+                        help="output folder: new, empty, or an earlier result (replaced whole)")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def profile_for(args: argparse.Namespace) -> str:
+    """``--profile``, else :data:`PLANAR_PROFILE` for ``--log`` and :data:`DEFAULT_PROFILE` for THOR data."""
+    if args.profile is not None:
+        return str(args.profile)
+    return PLANAR_PROFILE if getattr(args, "log", None) is not None else DEFAULT_PROFILE
+
+
+def available_memory_bytes() -> int | None:
+    """Memory available to a new allocation (Linux ``MemAvailable``; else free pages), or ``None``."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def config_from_args(args: argparse.Namespace) -> SlamConfig:
-    """The profile's configuration with the explicitly given options replaced."""
+    """The profile's configuration with the explicitly given options replaced; bad values are :class:`InputError`."""
     from .slam import PROFILES
 
-    if args.profile not in PROFILES:
-        raise SystemExit(f"pfslam run: unknown --profile {args.profile!r}; choose from {sorted(PROFILES)}")
+    profile = profile_for(args)
+    if profile not in PROFILES:
+        raise InputError(f"unknown --profile {profile!r}; choose from {', '.join(sorted(PROFILES))}")
     changes = {
         name: getattr(args, name)
         for name in ("particles", "seed", "noise", "downsample")
         if getattr(args, name) is not None
     }
-    return dataclasses.replace(PROFILES[args.profile], **changes)
+    if changes.get("seed", 0) < 0:
+        raise InputError(f"--seed must be a non-negative integer, got {changes['seed']}")
+    try:
+        cfg = dataclasses.replace(PROFILES[profile], **changes)
+    except ValueError as e:
+        option = next((f"--{k}" for k in changes if k in str(e)), "an option")
+        raise InputError(f"{option}: {e}") from None
+    need, free = cfg.particles * BYTES_PER_PARTICLE, available_memory_bytes()
+    if free is not None and need > free // 2:
+        raise InputError(f"--particles {cfg.particles} needs about {need / 2**30:.3g} GiB; "
+                         f"{free / 2**30:.3g} GiB of memory are available")  # fmt: skip
+    return cfg
 
 
 def load_inputs(args: argparse.Namespace) -> tuple[ScanLog, Truth | None]:
     """The log (and ground truth for a simulated data set) named by the options."""
     given = [name for name in ("dataset", "lidar", "log") if getattr(args, name) is not None]
     if len(given) != 1:
-        raise SystemExit("pfslam run: give exactly one of --dataset, --lidar/--joint, --log")
+        raise InputError("give exactly one of --dataset, --lidar/--joint, --log")
     truth = None
+    if args.log is None and (args.scan_topic is not None or args.odom_topic is not None):
+        raise InputError("--scan-topic and --odom-topic go with --log")
     if args.dataset is not None:
         from .data import sim_dir
         from .sim.make import load_dataset
@@ -270,15 +356,15 @@ def load_inputs(args: argparse.Namespace) -> tuple[ScanLog, Truth | None]:
         log, truth = load_dataset(sim_dir(args.data_dir), args.dataset)
     elif args.lidar is not None:
         if args.joint is None:
-            raise SystemExit("pfslam run: --lidar needs --joint")
+            raise InputError("--lidar needs --joint")
         from .logs.thor import load_thor
 
         log = load_thor(args.lidar, args.joint)
     else:
-        log = read_log(args.log)
+        log = read_log(args.log, scan_topic=args.scan_topic, odom_topic=args.odom_topic)
     if args.max_scans is not None:
         if args.max_scans < 2:
-            raise SystemExit(f"pfslam run: --max-scans must be at least 2, got {args.max_scans}")
+            raise InputError(f"--max-scans must be at least 2, got {args.max_scans}")
         log = log.slice(0, args.max_scans)
     return log, truth
 
@@ -305,18 +391,38 @@ def _summary(m: dict[str, Any]) -> str:
     return "\n".join(parts)
 
 
+def warn(message: str) -> None:
+    """Print one warning line on stderr (``pfslam: warning: ...``)."""
+    print(f"pfslam: warning: {message}", file=sys.stderr)
+
+
 def main(args: argparse.Namespace) -> int:
-    """Run ``pfslam run``."""
-    log, truth = load_inputs(args)
+    """Run ``pfslam run``: options and ``--out`` checked first, then the log read, run and reported."""
+    from .outdir import check_out
+
     config = config_from_args(args)
+    profile = profile_for(args)
+    check_out(args.out)
+    if args.max_scans is not None and args.max_scans < 2:
+        raise InputError(f"--max-scans must be at least 2, got {args.max_scans}")
+    if args.snapshots < 0:
+        raise InputError(f"--snapshots must be non-negative, got {args.snapshots}")
     relations = None if args.relations is None else read_relations(args.relations)
+    log, truth = load_inputs(args)
+    for w in log.info.get("warnings", []):
+        warn(w)
+    if args.profile is None:
+        why = "planar logs" if args.log is not None else "THOR data"
+        print(f"pfslam: profile {profile} (the default for {why}; --profile chooses)", file=sys.stderr)
     snaps = None
     if args.snapshots > 0:
         snaps = np.unique(np.linspace(0, len(log) - 1, args.snapshots).round().astype(int)).tolist()
     m = run_and_report(
         log, config, args.out, truth=truth, relations=relations, progress=not args.no_progress,
-        profile=args.profile, snapshot_scans=snaps,
+        profile=profile, snapshot_scans=snaps,
     )  # fmt: skip
+    for w in m["warnings"][len(log.info.get("warnings", [])) :]:
+        warn(w)
     print(_summary(m))
     print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json", file=sys.stderr)
     return 0

@@ -13,6 +13,7 @@ from pfslam.logs.log import ScanLog
 from pfslam.logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, THOR_RANGE_MIN_M, write_joint_mat, write_lidar_mat
 from pfslam.metrics import Relations
 from pfslam.robot import ThorHead
+from pfslam.errors import InputError
 from pfslam.runner import add_arguments, config_from_args, load_inputs, main, read_log, run_and_report, truth_for_scans
 from pfslam.sim.truth import Truth
 from pfslam.slam import PROFILES, SlamConfig
@@ -138,16 +139,16 @@ def test_profile_and_explicit_options(tmp_path):
     assert cfg == PROFILES["study"].with_(particles=7, seed=0)
     args = _parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "best"])
     assert config_from_args(args) == PROFILES["best"]
-    with pytest.raises(SystemExit, match="unknown --profile"):
+    with pytest.raises(InputError, match="unknown --profile"):
         config_from_args(_parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "nope"]))
 
 
 def test_inputs_are_checked(tmp_path):
-    with pytest.raises(SystemExit, match="exactly one"):
+    with pytest.raises(InputError, match="exactly one"):
         load_inputs(_parse(["--out", str(tmp_path)]))
-    with pytest.raises(SystemExit, match="exactly one"):
+    with pytest.raises(InputError, match="exactly one"):
         load_inputs(_parse(["--log", "a.bag", "--lidar", "b.mat", "--out", str(tmp_path)]))
-    with pytest.raises(SystemExit, match="needs --joint"):
+    with pytest.raises(InputError, match="needs --joint"):
         load_inputs(_parse(["--lidar", "b.mat", "--out", str(tmp_path)]))
     with pytest.raises(FileNotFoundError, match="pfslam simulate --dataset data_0"):
         load_inputs(_parse(["--dataset", "data_0", "--data-dir", str(tmp_path), "--out", str(tmp_path)]))

@@ -334,6 +334,8 @@ def read_clf(
         o = np.stack([r[1] for r in odom])
         o_t, o_p, counts = repair_odometry(o[:, 3], o[:, :3])
         note(info, counts, f"{path} ODOM")
+        info["odom_messages"] = len(o_t)
+        info["odom_rate_hz"] = (len(o_t) - 1) / float(o_t[-1] - o_t[0]) if len(o_t) > 1 else 0.0
         odom_pose, before, after = interpolate_odometry(o_t, o_p, stamps)
         clamped = before + after
         note(info, {"odom_clamped_scans": clamped}, what)

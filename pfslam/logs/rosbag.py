@@ -430,6 +430,8 @@ def _read(
         odom_what = f"{path} /tf"
     o_t, o_p, counts = repair_odometry(o_t, o_p)
     note(info, counts, odom_what)
+    info["odom_messages"] = len(o_t)
+    info["odom_rate_hz"] = (len(o_t) - 1) / float(o_t[-1] - o_t[0]) if len(o_t) > 1 else 0.0
     odom_pose, before, after = interpolate_odometry(o_t, o_p, stamps)
     note(info, {"odom_clamped_scans": before + after}, what)
     note_odometry_span(info, stamps, o_t, what)

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from ..geometry import wrap_angle
 from ..robot import ThorHead
 from .joints import JointRecording, JointRepairReport, joints_at, repair_joint_stamps, warn_repair
@@ -182,7 +183,7 @@ def write_lidar_mat(path: str | os.PathLike[str], t_s: ArrayLike, ranges_m: Arra
     return path
 
 
-class ThorFormatError(ValueError):
+class ThorFormatError(InputError):
     """A THOR ``.mat`` file that cannot be read as the course layout; the message names file and field."""
 
 
@@ -407,6 +408,9 @@ def read_joint_mat(
         ts_ok, ang_ok, report = repair_joint_stamps(ts, ang, what=str(path))
     except ValueError as e:
         raise ThorFormatError(str(e)) from e
+    if np.median(np.abs(ang_ok).max(axis=0)) > 2 * np.pi:  # a THOR head turns under ±90°; beyond a turn is degrees
+        raise ThorFormatError(f"{path}: 'head_angles' reach {float(np.abs(ang_ok).max()):.4g}: they look like degrees; "
+                              "pfslam reads radians")  # fmt: skip
     if warn:
         warn_repair(report, str(path))
     return JointRecording(ts_s=ts_ok, head_angles_rad=ang_ok), report
