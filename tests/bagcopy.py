@@ -8,7 +8,6 @@ have recorded it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -33,9 +32,10 @@ def write_bag(
     odom: tuple[np.ndarray, np.ndarray] | None = None,
     scan_stamps_s: np.ndarray | None = None,
     range_max_m: float | None = None,
-    angle_scale: float = 1.0,
+    angle_scale: tuple[float, float] = (1.0, 1.0),
     tf_odometry: bool = False,
     scan_topic: str = "/scan",
+    odom_write_s: np.ndarray | None = None,
 ) -> Path:
     """Write ``log`` as a bag: ``storage`` is ``"ros1"`` (a ``.bag``), ``"db3"`` or ``"mcap"`` (ROS 2 folders).
 
@@ -75,6 +75,8 @@ def write_bag(
         from rosbags.rosbag1 import Writer as Writer1
 
         writer = Writer1(path)
+        writer.chunk_threshold = 64 * 1024  # small chunks, bz2 as in the Freiburg bags: a cut copy keeps most
+        writer.set_compression(Writer1.CompressionFormat.BZ2)
     stamps = log.stamps_s if scan_stamps_s is None else np.asarray(scan_stamps_s)
     o_t, o_p = (log.stamps_s, log.odom_pose) if odom is None else odom
     rmax = log.range_max_m if range_max_m is None else range_max_m
@@ -87,16 +89,18 @@ def write_bag(
         r = log.robot
         msg = T["tf2_msgs/msg/TFMessage"](transforms=[transform(t0, "base_link", "laser", r.mount_x_m, r.mount_y_m, r.mount_yaw_rad)])
         w.write(c_static, int(t0 * 1e9), serialize(msg, c_static.msgtype))
-        events = sorted([(float(t), 0, i) for i, t in enumerate(stamps)] + [(float(t), 1, i) for i, t in enumerate(o_t)])
-        for t, kind, i in events:
-            ns = int(round(t * 1e9))
+        o_w = o_t if odom_write_s is None else np.asarray(odom_write_s)
+        events = sorted([(float(t), 0, i) for i, t in enumerate(stamps)] + [(float(t), 1, i) for i, t in enumerate(o_w)])
+        for tw, kind, i in events:
+            ns = int(round(tw * 1e9))
+            t = float(stamps[i]) if kind == 0 else float(o_t[i])
             if kind == 0:
                 a = log.beam_angles(i)
                 n = int(np.sum(np.isfinite(a)))
                 inc = float(a[1] - a[0])
                 msg = T["sensor_msgs/msg/LaserScan"](
-                    header=header(t, "laser"), angle_min=float(a[0]) * angle_scale,
-                    angle_max=float(a[n - 1]) * angle_scale, angle_increment=inc * angle_scale, time_increment=0.0,
+                    header=header(t, "laser"), angle_min=float(a[0]) * angle_scale[0],
+                    angle_max=float(a[n - 1]) * angle_scale[0], angle_increment=inc * angle_scale[1], time_increment=0.0,
                     scan_time=0.0, range_min=log.range_min_m, range_max=rmax,
                     ranges=np.asarray(log.ranges_m[i, :n], dtype=np.float32), intensities=np.zeros(0, np.float32),
                 )  # fmt: skip
@@ -142,6 +146,3 @@ def interlaced(log: ScanLog) -> ScanLog:
     from dataclasses import replace
 
     return replace(log, ranges_m=ranges, angles_rad=angles)
-
-
-Edit = Callable[[ScanLog], ScanLog]

@@ -77,3 +77,14 @@ def test_interlaced_intel_maps_as_well_as_the_original(freiburg_dir: Path, tmp_p
         assert s["relations_used"] > 30
         errors.append(s["relations_trans_mean_m"])
     assert errors[1] <= 1.1 * errors[0], errors
+
+
+@pytest.mark.parametrize("storage", ["db3", "mcap"])
+def test_ros2_round_trip(tmp_path: Path, storage: str) -> None:
+    log = _square_room_log()
+    folder = write_bag(log, tmp_path / f"room-{storage}", storage=storage)
+    back = open_log(folder)
+    assert back.info["format"] == "rosbag2" and back.per_scan_angles
+    assert np.allclose(back.angles_rad, log.angles_rad, equal_nan=True, atol=1e-6)
+    assert np.array_equal(back.ranges_m, log.ranges_m, equal_nan=True)
+    assert np.allclose(back.odom_pose, log.odom_pose)

@@ -191,3 +191,26 @@ def test_intel_bag_loads_fast(freiburg_dir: Path) -> None:
     assert log.duration_s == pytest.approx(2691, abs=1)
     assert log.info["odom_clamped_scans"] == 1
     assert elapsed < 15.0, f"Intel took {elapsed:.1f} s to load"
+
+
+@pytest.mark.realdata
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_ros2_copies_of_mit_csail_are_the_same_log(freiburg_dir: Path, tmp_path: Path, storage: str) -> None:
+    from rosbags.convert.converter import convert
+
+    from pfslam.logs import open_log
+
+    src = freiburg_dir / "mit-csail.orig.bag"
+    folder = tmp_path / f"mit-csail.{storage}"
+    convert([src], folder, storage, 9, None, "file", None, None, [], [], [], [])  # rosbags' ROS 2 writer
+    ros1 = read_bag(src)
+    storage_file = next(p for p in folder.iterdir() if p.suffix in (".mcap", ".db3"))
+    for path in (folder, storage_file):  # the bag folder, or its storage file alone
+        ros2 = open_log(path)
+        assert ros2.info["format"] == "rosbag2" and ros2.name == "mit-csail"
+        assert np.array_equal(ros2.stamps_s, ros1.stamps_s)
+        assert np.array_equal(ros2.ranges_m, ros1.ranges_m, equal_nan=True)
+        assert np.array_equal(ros2.angles_rad, ros1.angles_rad)
+        assert np.array_equal(ros2.odom_pose, ros1.odom_pose)
+        assert ros2.robot == ros1.robot and (ros2.range_min_m, ros2.range_max_m) == (ros1.range_min_m, ros1.range_max_m)
+        assert ros2.info["repairs"] == ros1.info["repairs"]
