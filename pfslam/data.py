@@ -10,6 +10,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from .errors import InputError
+
 DATA_ENV = "PFSLAM_DATA_DIR"
 
 
@@ -48,10 +50,10 @@ def dataset_index(dataset: str) -> int:
     """
     prefix = "data_"
     if not dataset.startswith(prefix) or not dataset[len(prefix):].isdigit():
-        raise ValueError(f"data set names are data_0 ... data_4, got {dataset!r}")
+        raise InputError(f"data set names are data_0 ... data_4, got {dataset!r}")
     k = int(dataset[len(prefix):])
     if not 0 <= k <= 4:
-        raise ValueError(f"data set names are data_0 ... data_4, got {dataset!r}")
+        raise InputError(f"data set names are data_0 ... data_4, got {dataset!r}")
     return k
 
 

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from pfslam.errors import InputError
 from pfslam.export import read_map_pgm_yaml, read_tum
 from pfslam.geometry import se2_relative
 from pfslam.grid import GridSpec
@@ -13,7 +14,6 @@ from pfslam.logs.log import ScanLog
 from pfslam.logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, THOR_RANGE_MIN_M, write_joint_mat, write_lidar_mat
 from pfslam.metrics import Relations
 from pfslam.robot import ThorHead
-from pfslam.errors import InputError
 from pfslam.runner import add_arguments, config_from_args, load_inputs, main, read_log, run_and_report, truth_for_scans
 from pfslam.sim.truth import Truth
 from pfslam.slam import PROFILES, SlamConfig
