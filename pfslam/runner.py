@@ -4,7 +4,7 @@
 
     pfslam run --dataset data_0 --data-dir build/sim --particles 2000 --out out/data_0
     pfslam run --lidar train_lidar0.mat --joint train_joint0.mat --out out/thor0
-    pfslam run --log intel.orig.bag --relations intel.relations --profile best --out out/intel
+    pfslam run --log intel.orig.bag --relations intel.relations --out out/intel     # profile benchmark
 
 Writes into ``--out``:
 
