@@ -411,9 +411,9 @@ def main(args: argparse.Namespace) -> int:
     log, truth = load_inputs(args)
     for w in log.info.get("warnings", []):
         warn(w)
-    if args.profile is None:
-        why = "planar logs" if args.log is not None else "THOR data"
-        print(f"pfslam: profile {profile} (the default for {why}; --profile chooses)", file=sys.stderr)
+    why = "planar logs" if args.log is not None else "THOR data"
+    print(f"pfslam: profile {profile}" + ("" if args.profile is not None else f" (the default for {why}; --profile chooses)"),
+          file=sys.stderr)  # fmt: skip
     snaps = None
     if args.snapshots > 0:
         snaps = np.unique(np.linspace(0, len(log) - 1, args.snapshots).round().astype(int)).tolist()
