@@ -88,3 +88,15 @@ def test_ros2_round_trip(tmp_path: Path, storage: str) -> None:
     assert np.allclose(back.angles_rad, log.angles_rad, equal_nan=True, atol=1e-6)
     assert np.array_equal(back.ranges_m, log.ranges_m, equal_nan=True)
     assert np.allclose(back.odom_pose, log.odom_pose)
+
+
+@pytest.mark.parametrize("storage", ["db3", "mcap"])
+def test_cut_ros2_bag_is_one_clear_error(tmp_path: Path, storage: str) -> None:
+    from pfslam.errors import InputError
+
+    folder = write_bag(_square_room_log(), tmp_path / f"room-{storage}", storage=storage)
+    data_file = next(p for p in folder.iterdir() if p.suffix in (".db3", ".mcap"))
+    cut = tmp_path / f"cut.{storage}"
+    cut.write_bytes(data_file.read_bytes()[: data_file.stat().st_size // 2])
+    with pytest.raises(InputError, match=rf"cut\.{storage}: cannot read the ROS 2 bag \(truncated or corrupt\?\)"):
+        open_log(cut)

@@ -168,27 +168,30 @@ def _read_ros2(path: Path, *options: Any) -> ScanLog:
 
     store = get_typestore(Stores.ROS2_HUMBLE)
     try:
-        with Reader(path) as reader:
-            missing: dict[str, Any] = {}
-            for c in reader.connections:
-                if c.msgtype not in store.types and c.msgdef.data and c.msgdef.format.name == "MSG":
-                    missing.update(get_types_from_msg(c.msgdef.data, c.msgtype))
-            if missing:
-                store.register(missing)
-            return _read(_Messages(reader), path, store.deserialize_cdr, store, "rosbag2", None, *options)
-    except InputError:
-        raise
+        reader = Reader(path)
+        reader.open()
     except Exception as e:  # rosbags, sqlite3 and mcap raise their own errors for a cut or corrupt file
         if isinstance(e, FileNotFoundError):
             raise InputError(f"{path}: no such file") from e
         raise InputError(f"{path}: cannot read the ROS 2 bag (truncated or corrupt?): {type(e).__name__}: {e}") from e
+    try:
+        missing: dict[str, Any] = {}
+        for c in reader.connections:
+            if c.msgtype not in store.types and c.msgdef.data and c.msgdef.format.name == "MSG":
+                missing.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+        if missing:
+            store.register(missing)
+        return _read(_Messages(reader, (Exception,)), path, store.deserialize_cdr, store, "rosbag2", None, *options)
+    finally:
+        reader.close()
 
 
 class _Messages:
     """A rosbags reader seen as connections and messages; a failure while reading ends the messages."""
 
-    def __init__(self, reader: Any) -> None:
+    def __init__(self, reader: Any, errors: tuple[type[BaseException], ...] = _READ_ERRORS) -> None:
         self.reader = reader
+        self.errors = errors
         self.connections = list(reader.connections)
         self.stopped_at: str | None = None
 
@@ -198,7 +201,7 @@ class _Messages:
             for item in self.reader.messages(connections=connections):
                 yield item
                 n += 1
-        except _READ_ERRORS as e:
+        except self.errors as e:
             self.stopped_at = f"message {n} ({type(e).__name__}: {e})"
 
 
