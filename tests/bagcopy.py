@@ -123,26 +123,27 @@ def write_bag(
     return path
 
 
-def interlaced(log: ScanLog) -> ScanLog:
-    """``log`` as an interlaced laser would record it: every other scan a quarter beam on, one beam fewer.
+def interlaced(log: ScanLog, shift_beams: float = 0.25, first: int = 1) -> ScanLog:
+    """``log`` as an interlaced laser would record it: every other scan ``shift_beams`` of a beam on, one beam fewer.
 
-    The odd scans' beams are at ``angle + increment / 4`` (``B - 1`` of them); their ranges are
-    interpolated between the two neighbouring beams where both are valid and within 0.1 m of each
-    other, else the nearer beam's range is kept.
+    The scans ``first, first + 2, ...`` have their beams at ``angle + shift_beams * increment``
+    (``B - 1`` of them); their ranges are interpolated between the two neighbouring beams where both
+    are valid and within 0.1 m of each other, else the nearer beam's range is kept.
     """
+    from dataclasses import replace
+
     a = np.asarray(log.angles_rad, dtype=np.float64)
-    assert a.ndim == 1
+    assert a.ndim == 1 and 0.0 <= shift_beams < 1.0
     k, b = log.ranges_m.shape
     inc = float(a[1] - a[0])
     ranges = log.ranges_m.copy()
     angles = np.tile(a, (k, 1))
-    odd = np.arange(1, k, 2)
-    r0, r1 = log.ranges_m[odd, :-1].astype(np.float64), log.ranges_m[odd, 1:].astype(np.float64)
+    rows = np.arange(first, k, 2)
+    r0, r1 = log.ranges_m[rows, :-1].astype(np.float64), log.ranges_m[rows, 1:].astype(np.float64)
     ok = (r0 < log.range_max_m) & (r1 < log.range_max_m) & (np.abs(r1 - r0) < 0.1)
-    ranges[odd, :-1] = np.where(ok, 0.75 * r0 + 0.25 * r1, r0).astype(np.float32)
-    ranges[odd, -1] = np.nan
-    angles[odd, :-1] = a[:-1] + inc / 4
-    angles[odd, -1] = np.nan
-    from dataclasses import replace
-
+    near = r0 if shift_beams <= 0.5 else r1
+    ranges[rows, :-1] = np.where(ok, (1 - shift_beams) * r0 + shift_beams * r1, near).astype(np.float32)
+    ranges[rows, -1] = np.nan
+    angles[rows, :-1] = a[:-1] + shift_beams * inc
+    angles[rows, -1] = np.nan
     return replace(log, ranges_m=ranges, angles_rad=angles)

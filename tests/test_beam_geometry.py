@@ -53,6 +53,16 @@ def test_filter_runs_on_per_scan_angles() -> None:
     assert result.skipped_updates == 0 and np.abs(result.pose[:, :2]).max() < 0.05
 
 
+def test_per_scan_angles_that_are_all_equal_give_the_same_run() -> None:
+    from dataclasses import replace
+
+    log = _square_room_log()
+    one = replace(log, angles_rad=log.angles_rad[0], ranges_m=log.ranges_m[::2].repeat(2, axis=0)[: len(log)])
+    tiled = replace(one, angles_rad=np.tile(one.angles_rad, (len(one), 1)))
+    cfg = PROFILES["study"].with_(particles=20, seed=3)
+    assert np.array_equal(run(one, cfg).pose, run(tiled, cfg).pose)
+
+
 def test_interlaced_bag_round_trip(tmp_path: Path) -> None:
     log = _square_room_log()
     back = open_log(write_bag(log, tmp_path / "room.bag"))
@@ -62,6 +72,10 @@ def test_interlaced_bag_round_trip(tmp_path: Path) -> None:
     assert back.info["repairs"]["ranges_nan"] == 0  # the shorter scans' padding is not a defect
 
 
+# On the first 500 scans: 0.0391 m (original) and 0.0383 m (interlaced). On the whole log the benchmark
+# profile is sensitive to any change of the scans (0.0462 m original; 0.0469 m with the even scans shifted,
+# 0.489 m with the odd ones, 0.607 m with only the odd scans' last beam dropped), so the whole log is no test
+# of the geometry; the per-scan path itself gives the original's poses bit for bit when the angles are equal.
 @pytest.mark.realdata
 @pytest.mark.slow
 def test_interlaced_intel_maps_as_well_as_the_original(freiburg_dir: Path, tmp_path: Path) -> None:
