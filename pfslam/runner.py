@@ -15,6 +15,12 @@ Writes into ``--out``:
 * ``neff.png`` and, with ground truth, ``error.png`` (error over time);
 * ``metrics.json`` — see :func:`write_report`.
 
+The options and ``--out`` are checked before the log is read (:func:`config_from_args`,
+:func:`pfslam.outdir.check_out`): ``--out`` must be new, empty or an earlier result, which the new one
+replaces whole (written to a temporary folder beside it, then moved into place). ``--log`` defaults to
+the profile :data:`PLANAR_PROFILE`; the reader's repairs and the run's sanity warnings are printed once
+each (``pfslam: warning: ...``) and kept in ``metrics.json["warnings"]``.
+
 :func:`run_and_report` is what the command calls; notebooks call it (or :func:`pfslam.slam.run`
 followed by :func:`write_report`) too.
 """

@@ -41,7 +41,9 @@ class ScanLog:
     name : str
         Short name for figures and file names (``data_0``, ``intel``...).
     info : dict
-        What the reader repaired or skipped, with counts.
+        What the reader repaired or skipped, with counts: ``info["repairs"]`` (count per defect class,
+        :mod:`pfslam.logs.repair`) and ``info["warnings"]`` (one sentence per defect found, which the
+        command line prints once), besides reader-specific keys.
     """
 
     stamps_s: F64
