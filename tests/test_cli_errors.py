@@ -148,3 +148,15 @@ def test_info_describes_a_log(room_bag: Path, tmp_path: Path, capsys: pytest.Cap
     assert "pfslam run --log uses the profile 'benchmark'" in text and "defects            none found" in text
     d = json.loads(out.read_text())
     assert d["scans"] == 30 and d["geometries"][0]["beams"] == 61 and d["odom_messages"] == 30
+
+
+def test_thor_head_angles_in_degrees_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from pfslam.logs.thor import THOR_N_BEAMS, write_joint_mat, write_lidar_mat
+
+    t = 1000.0 + 0.025 * np.arange(20)
+    lidar = write_lidar_mat(tmp_path / "train_lidar7.mat", t, np.full((20, THOR_N_BEAMS), 3.0), np.zeros((20, 3)))
+    ts = np.linspace(999.0, 1001.0, 240)
+    angles_deg = np.degrees(np.vstack([np.zeros(240), np.full(240, 0.4)]))  # head pitch 0.4 rad written as 22.9°
+    joint = write_joint_mat(tmp_path / "train_joint7.mat", ts, angles_deg)
+    status, err = _run(["run", "--lidar", str(lidar), "--joint", str(joint), "--out", str(tmp_path / "o")], capsys)
+    assert status == 2 and err.count("\n") == 1 and "'head_angles' reach 22.92: they look like degrees" in err, err
