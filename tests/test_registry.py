@@ -61,3 +61,12 @@ def test_data_check_reports_missing_files(tmp_path: Path, capsys: pytest.Capture
     assert main(["data", "check", str(tmp_path)]) == 1
     captured = capsys.readouterr()
     assert "missing" in captured.out and "pfslam data fetch DIR downloads them" in captured.err
+
+
+def test_fetch_command_with_a_mirror_missing_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    mirror = tmp_path / "mirror"
+    mirror.mkdir()
+    status = main(["data", "fetch", str(tmp_path / "data"), "--mirror", mirror.as_uri()])
+    captured = capsys.readouterr()
+    assert status == 1 and "Traceback" not in captured.err
+    assert captured.out.count("failed: ") == len(REGISTRY) and "14 of 14 files are not right" in captured.err
