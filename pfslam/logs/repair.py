@@ -40,18 +40,18 @@ GAP_FACTOR = 10.0
 #: Median range (m) above which the ranges are taken for millimetres.
 MILLIMETRE_MEDIAN_M = 200.0
 
-#: One sentence per repair count (``{n}`` is the count, ``{what}`` the file and topic).
+#: One sentence per repair count (``{n}`` is the count, ``{s}`` a plural "s", ``{what}`` the file and topic).
 MESSAGES: dict[str, str] = {
-    "odom_reordered": "{what}: {n} odometry messages out of stamp order, sorted",
-    "odom_repeated_stamps": "{what}: {n} odometry messages repeat an earlier stamp, dropped",
-    "odom_jumps": "{what}: {n} odometry jumps removed (the poses after each moved to continue without it)",
-    "odom_clamped_scans": "{what}: {n} scans outside the odometry's time span, given its first/last pose",
-    "scans_stamp_back": "{what}: {n} scans whose stamp does not follow the one before, dropped",
-    "scan_stamp_gaps": "{what}: {n} gaps in the scan stamps (the longest {longest_gap_s:.3g} s)",
-    "ranges_nan": "{what}: {n} NaN ranges, invalid",
-    "ranges_inf": "{what}: {n} infinite ranges (+inf read as no return, -inf as invalid)",
-    "ranges_negative": "{what}: {n} negative ranges, invalid",
-    "ranges_zero": "{what}: {n} zero ranges, invalid",
+    "odom_reordered": "{what}: {n} odometry message{s} out of stamp order, sorted",
+    "odom_repeated_stamps": "{what}: {n} odometry message{s} with the stamp of an earlier one, dropped",
+    "odom_jumps": "{what}: {n} odometry jump{s} removed (the poses after each moved to continue without it)",
+    "odom_clamped_scans": "{what}: {n} scan{s} outside the odometry's time span, given its first/last pose",
+    "scans_stamp_back": "{what}: {n} scan{s} whose stamp does not follow the one before, dropped",
+    "scan_stamp_gaps": "{what}: {n} gap{s} in the scan stamps (the longest {longest_gap_s:.3g} s)",
+    "ranges_nan": "{what}: {n} NaN range{s}, invalid",
+    "ranges_inf": "{what}: {n} infinite range{s} (+inf read as no return, -inf as invalid)",
+    "ranges_negative": "{what}: {n} negative range{s}, invalid",
+    "ranges_zero": "{what}: {n} zero range{s}, invalid",
     "range_max_inferred": "{what}: range_max {stored} is unusable; {inferred:.6g} m inferred from the readings",
     "scans_cut": "{what}: the file is cut; read up to {stopped_at}",
 }
@@ -73,7 +73,8 @@ def note(info: dict[str, Any], counts: dict[str, Any], what: str) -> None:
     repairs.update(counts)
     for key, n in counts.items():
         if key in MESSAGES and n:
-            text = MESSAGES[key].format(n=n, what=what, **{k: v for k, v in counts.items() if k != "n"})
+            details = {k: v for k, v in counts.items() if k not in ("n", "s", "what")}
+            text = MESSAGES[key].format(n=n, s="" if n == 1 else "s", what=what, **details)
             if text not in warnings:
                 warnings.append(text)
 
