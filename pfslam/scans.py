@@ -162,14 +162,23 @@ class ScanClassifier:
         self.range_min_m, self.range_max_m = config.limits(*sensor_range_m)
         self._fixed = None if robot.has_joints else sensor_frame(robot, None)
 
-    def classify(self, ranges_m: ArrayLike, joints_rad: ArrayLike | None = None) -> ScanPoints:
-        """One scan: ``(B,)`` ranges (and the joints of a robot that has them) to :class:`ScanPoints`."""
+    def classify(self, ranges_m: ArrayLike, joints_rad: ArrayLike | None = None,
+                 angles_rad: ArrayLike | None = None) -> ScanPoints:  # fmt: skip
+        """One scan: ``(B,)`` ranges (and the joints of a robot that has them) to :class:`ScanPoints`.
+
+        ``angles_rad`` gives this scan's own beam angles when the geometry varies per scan (an
+        interlaced laser); ``NaN`` angles pad a shorter scan and go with ``NaN`` ranges.
+        """
         r = np.asarray(ranges_m)
-        if r.shape != self.cos_a.shape:
-            raise ValueError(f"a scan of {r.shape} ranges, expected {self.cos_a.shape} (one per beam angle)")
+        cos_a, sin_a = self.cos_a, self.sin_a
+        if angles_rad is not None:
+            a = np.asarray(angles_rad, dtype=np.float64)
+            cos_a, sin_a = np.cos(a), np.sin(a)
+        if r.shape != cos_a.shape:
+            raise ValueError(f"a scan of {r.shape} ranges, expected {cos_a.shape} (one per beam angle)")
         d, t = self._fixed if self._fixed is not None else sensor_frame(self.robot, joints_rad)
         c = self.config
-        return classify_beams(r, self.cos_a, self.sin_a, d, t, self.robot.com_height_m, self.range_min_m,
+        return classify_beams(r, cos_a, sin_a, d, t, self.robot.com_height_m, self.range_min_m,
                               self.range_max_m, c.ground_height_m, c.no_return_clear_m)  # fmt: skip
 
 
@@ -229,12 +238,17 @@ def scan_points_at(log: ScanLog, k: int, config: SlamConfig | None = None) -> Sc
         ``hits_xy_m`` (H, 2), ``vertices_xy_m`` (M, 2) and ``origin_xy_m`` (2,), body frame, metres.
     """
     cfg = SlamConfig() if config is None else config
-    return classifier_for(log, cfg.scan).classify(log.ranges_m[k], _joints(log, k))
+    return classifier_for(log, cfg.scan).classify(log.ranges_m[k], _joints(log, k), _angles(log, k))
 
 
 def classifier_for(log: ScanLog, config: ScanConfig) -> ScanClassifier:
     """The :class:`ScanClassifier` of a log's sensor (its robot, beams and range limits)."""
-    return ScanClassifier(config, log.robot, log.angles_rad, (log.range_min_m, log.range_max_m))
+    return ScanClassifier(config, log.robot, log.beam_angles(0), (log.range_min_m, log.range_max_m))
+
+
+def _angles(log: ScanLog, k: int) -> F64 | None:
+    """Scan ``k``'s own beam angles when the geometry varies per scan, else ``None`` (the log's)."""
+    return log.beam_angles(k) if log.per_scan_angles else None
 
 
 def valid_hits_in_body(log: ScanLog, k: int) -> tuple[F64, F64]:
@@ -257,7 +271,7 @@ def valid_hits_in_body(log: ScanLog, k: int) -> tuple[F64, F64]:
     """
     r = log.ranges_m[k].astype(np.float64)
     ok = (r >= log.range_min_m) & (r < log.range_max_m)
-    points = log.robot.scan_to_body(r[ok], log.angles_rad[ok], _joints(log, k))
+    points = log.robot.scan_to_body(r[ok], log.beam_angles(k)[ok], _joints(log, k))
     return points, points[:, 2] + log.robot.com_height_m
 
 
@@ -304,7 +318,7 @@ def map_from_poses(
     classifier = classifier_for(log, cfg.scan)
     snapshots: list[Snapshot] = []
     for k in scans:
-        sp = classifier.classify(log.ranges_m[k], _joints(log, k))
+        sp = classifier.classify(log.ranges_m[k], _joints(log, k), _angles(log, k))
         pose = p[k]
         grid_map.update(body_to_map_xy(pose, sp.origin_xy_m), body_to_map_xy(pose, sp.vertices_xy_m),
                         body_to_map_xy(pose, sp.hits_xy_m))  # fmt: skip

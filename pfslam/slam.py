@@ -162,7 +162,8 @@ class ParticleSlam:
         """The log-odds map (with a pose graph: rebuilt from the nodes at their current poses)."""
         return self.grid_map if self.graph is None else self.graph.logodds_map(self.config.map)
 
-    def update(self, ranges_m: ArrayLike, odom_pose: ArrayLike, joints_rad: ArrayLike | None = None) -> Step:
+    def update(self, ranges_m: ArrayLike, odom_pose: ArrayLike, joints_rad: ArrayLike | None = None,
+               angles_rad: ArrayLike | None = None) -> Step:  # fmt: skip
         """Take one scan.
 
         Parameters
@@ -176,6 +177,8 @@ class ParticleSlam:
             alone cannot give).
         joints_rad : (2,) array_like of float, optional
             ``[neck_yaw_rad, head_pitch_rad]`` of a robot with joints (THOR).
+        angles_rad : (B,) array_like of float, optional
+            This scan's beam angles, when they differ from scan to scan (an interlaced laser).
         """
         k, self._k = self._k, self._k + 1
         odom = np.asarray(odom_pose, dtype=np.float64)
@@ -183,16 +186,16 @@ class ParticleSlam:
             raise ValueError(f"scan {k}: odom_pose must be 3 finite numbers [x_m, y_m, yaw_rad], got {odom_pose!r}")
         if self._odom is None:
             self._odom = odom
-            return self._start(ranges_m, joints_rad)
+            return self._start(ranges_m, joints_rad, angles_rad)
         with self._timed("predict_s"):
             due = self._predict(k, odom)
-        out = self._update(k, ranges_m, joints_rad) if due else {}
+        out = self._update(k, ranges_m, joints_rad, angles_rad) if due else {}
         return Step(k, self.pose(), node=-1 if self.graph is None else self.graph.n - 1,
                     node_offset=None if self.graph is None else self._offset.copy(), **out)  # fmt: skip
 
-    def _start(self, ranges_m: ArrayLike, joints_rad: ArrayLike | None) -> Step:
+    def _start(self, ranges_m: ArrayLike, joints_rad: ArrayLike | None, angles_rad: ArrayLike | None) -> Step:
         """The first scan builds the first map, at ``[0, 0, 0]``."""
-        sp = self.classifier.classify(ranges_m, joints_rad)
+        sp = self.classifier.classify(ranges_m, joints_rad, angles_rad)
         if len(sp.vertices_xy_m):
             self.grid_map.update(sp.origin_xy_m, sp.vertices_xy_m, sp.hits_xy_m)
         if self.proposal is not None:
@@ -219,9 +222,9 @@ class ParticleSlam:
         self.poses = self.motion.predict(self.poses, inc, self.rng)
         return self.gate.due(k, inc)
 
-    def _update(self, k: int, ranges_m: ArrayLike, joints_rad: ArrayLike | None) -> dict[str, Any]:
+    def _update(self, k: int, ranges_m: ArrayLike, joints_rad: ArrayLike | None, angles_rad: ArrayLike | None) -> dict[str, Any]:
         with self._timed("scan_s"):
-            sp = self.classifier.classify(ranges_m, joints_rad)
+            sp = self.classifier.classify(ranges_m, joints_rad, angles_rad)
         if len(sp.hits_xy_m) == 0:
             return dict(skipped=True)
         with self._timed("update_s"):
@@ -276,7 +279,7 @@ class ParticleSlam:
     @classmethod
     def for_log(cls, log: ScanLog, config: SlamConfig) -> ParticleSlam:
         """The filter for a log's sensor: its robot, beam angles and range limits."""
-        return cls(config, log.robot, log.angles_rad, (log.range_min_m, log.range_max_m))
+        return cls(config, log.robot, log.beam_angles(0), (log.range_min_m, log.range_max_m))
 
 
 @dataclass(frozen=True, eq=False)
@@ -423,7 +426,8 @@ def run(
 
         scans = tqdm(scans, unit="scan", desc=log.name)
     for k in scans:
-        steps.append(slam.update(log.ranges_m[k], log.odom_pose[k], None if log.joints_rad is None else log.joints_rad[k]))
+        joints, angles = None if log.joints_rad is None else log.joints_rad[k], log.beam_angles(k) if log.per_scan_angles else None
+        steps.append(slam.update(log.ranges_m[k], log.odom_pose[k], joints, angles))
         if k in wanted:
             grid_map = slam.map()
             snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from pfslam.errors import InputError
 from pfslam.export import read_map_pgm_yaml, read_tum
 from pfslam.geometry import se2_relative
 from pfslam.grid import GridSpec
@@ -138,16 +139,16 @@ def test_profile_and_explicit_options(tmp_path):
     assert cfg == PROFILES["study"].with_(particles=7, seed=0) and name == "study"
     args = _parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "best"])
     assert config_from_args(args) == (PROFILES["best"], "best")
-    with pytest.raises(SystemExit, match="unknown --profile"):
+    with pytest.raises(InputError, match="unknown --profile"):
         config_from_args(_parse(["--log", "x.bag", "--out", str(tmp_path), "--profile", "nope"]))
 
 
 def test_inputs_are_checked(tmp_path):
-    with pytest.raises(SystemExit, match="exactly one"):
+    with pytest.raises(InputError, match="exactly one"):
         load_inputs(_parse(["--out", str(tmp_path)]))
-    with pytest.raises(SystemExit, match="exactly one"):
+    with pytest.raises(InputError, match="exactly one"):
         load_inputs(_parse(["--log", "a.bag", "--lidar", "b.mat", "--out", str(tmp_path)]))
-    with pytest.raises(SystemExit, match="needs --joint"):
+    with pytest.raises(InputError, match="needs --joint"):
         load_inputs(_parse(["--lidar", "b.mat", "--out", str(tmp_path)]))
     with pytest.raises(FileNotFoundError, match="pfslam simulate --dataset data_0"):
         load_inputs(_parse(["--dataset", "data_0", "--data-dir", str(tmp_path), "--out", str(tmp_path)]))
