@@ -188,6 +188,55 @@ def _test_cell(c: int, ox: float, oy: float, oz: float, dx: float, dy: float, dz
     return best, best_k
 
 
+@numba.njit(cache=True, inline="always")
+def walk_ray(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, t_end: float,
+             seg: np.ndarray, hgt: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny: int,
+             start: np.ndarray, index: np.ndarray) -> tuple[float, int]:
+    """The first wall along one ray: walk the :class:`SegmentGrid` buckets until ``t_end``.
+
+    Returns ``(t, k)``: the distance along the (unit) direction and the segment index, ``(inf, -1)``
+    when no wall is hit before the ray leaves the last bucket it can reach within ``t_end`` (a hit
+    beyond ``t_end`` may be returned; callers compare). Shared by the lidar and the camera
+    (:mod:`pfslam.sim.camera`).
+    """
+    best = np.inf
+    best_k = -1
+    ix = int(np.floor((ox - x0) / cell))
+    iy = int(np.floor((oy - y0) / cell))
+    if 0 <= ix < nx and 0 <= iy < ny:  # always so: cast_scans checks the origins
+        step_x = 1 if dx > 0 else -1
+        step_y = 1 if dy > 0 else -1
+        if dx != 0.0:
+            nxb = x0 + (ix + (1 if dx > 0 else 0)) * cell
+            t_max_x = (nxb - ox) / dx
+            t_dx = cell / abs(dx)
+        else:
+            t_max_x = np.inf
+            t_dx = np.inf
+        if dy != 0.0:
+            nyb = y0 + (iy + (1 if dy > 0 else 0)) * cell
+            t_max_y = (nyb - oy) / dy
+            t_dy = cell / abs(dy)
+        else:
+            t_max_y = np.inf
+            t_dy = np.inf
+        while True:
+            best, best_k = _test_cell(iy * nx + ix, ox, oy, oz, dx, dy, dz, seg, hgt, start, index,
+                                      best, best_k)
+            t_exit = min(t_max_x, t_max_y)
+            if best <= t_exit or t_exit >= t_end:
+                break
+            if t_max_x < t_max_y:
+                ix += step_x
+                t_max_x += t_dx
+            else:
+                iy += step_y
+                t_max_y += t_dy
+            if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
+                break
+    return best, best_k
+
+
 @numba.njit(cache=True, parallel=True)
 def _cast_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray,
                  seg: np.ndarray, hgt: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny: int,
@@ -208,41 +257,8 @@ def _cast_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, 
                 t_floor = -oz / dz
                 if t_floor < t_end:
                     t_end = t_floor
-            best = np.inf
-            best_k = -1
-            ix = int(np.floor((ox - x0) / cell))
-            iy = int(np.floor((oy - y0) / cell))
-            if 0 <= ix < nx and 0 <= iy < ny:  # always so: cast_scans checks the origins
-                step_x = 1 if dx > 0 else -1
-                step_y = 1 if dy > 0 else -1
-                if dx != 0.0:
-                    nxb = x0 + (ix + (1 if dx > 0 else 0)) * cell
-                    t_max_x = (nxb - ox) / dx
-                    t_dx = cell / abs(dx)
-                else:
-                    t_max_x = np.inf
-                    t_dx = np.inf
-                if dy != 0.0:
-                    nyb = y0 + (iy + (1 if dy > 0 else 0)) * cell
-                    t_max_y = (nyb - oy) / dy
-                    t_dy = cell / abs(dy)
-                else:
-                    t_max_y = np.inf
-                    t_dy = np.inf
-                while True:
-                    best, best_k = _test_cell(iy * nx + ix, ox, oy, oz, dx, dy, dz, seg, hgt, start, index,
-                                              best, best_k)
-                    t_exit = min(t_max_x, t_max_y)
-                    if best <= t_exit or t_exit >= t_end:
-                        break
-                    if t_max_x < t_max_y:
-                        ix += step_x
-                        t_max_x += t_dx
-                    else:
-                        iy += step_y
-                        t_max_y += t_dy
-                    if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
-                        break
+            best, best_k = walk_ray(ox, oy, oz, dx, dy, dz, t_end, seg, hgt, x0, y0, cell, nx, ny,
+                                    start, index)
             if best_k >= 0 and best <= t_floor and best <= range_max:
                 ranges[i, b] = best
                 wall[i, b] = True
