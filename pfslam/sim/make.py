@@ -11,6 +11,10 @@
 ``manifest.json``      seed, head-motion source and sha256, version, cache key, timings, scan count,
                        dead-reckoning ATE
 ``overview.png``       world, true path, dead-reckoning path
+``DEPTH_K.mat``,       data_0, data_3 and data_4 only (:data:`RGBD_DATASETS`): the head-mounted Kinect's
+``RGB_K_j.mat``,       depth and colour frames at 10 Hz and its calibration, in the course's layout
+``cameraParam/*.pkl``  (:mod:`~pfslam.logs.rgbd`, :mod:`~pfslam.sim.camera`)
+``texture_truth.npz``  with them: the true floor texture on the truth grid (:func:`load_texture_truth`)
 =====================  ==================================================================================
 
 The pipeline: head motion → lidar stamps (40 Hz inside the joint recording) → joint angles at the scans
@@ -39,9 +43,12 @@ from ..data import dataset_index, thor_joint_file
 from ..geometry import rot_z, se2_compose, se2_inverse, transform
 from ..logs.joints import joints_at
 from ..logs.log import ScanLog
+from ..logs.rgbd import write_camera_params, write_depth_mat, write_rgb_mats
 from ..logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, load_thor, read_joint_mat, write_joint_mat, write_lidar_mat
 from ..eval.metrics import ate_rmse
+from ..grid import GridSpec
 from ..robot import ThorHead
+from .camera import KinectModel, T_body_depth, build_scene, camera_stamps, floor_cells, measure_depth, measure_rgb, render, true_floor_texture
 from .head import synthetic_head_motion
 from .lidar import LidarNoise, SegmentGrid, cast_scans, mark_wall_hits, measure
 from .odometry import DriftDraw, OdometryErrors, integrate_delta_pose, simulate_odometry
@@ -55,7 +62,9 @@ F64 = NDArray[np.float64]
 SIM_VERSION = "2"
 SCAN_RATE_HZ = 40.0
 GRID_RESOLUTION_M = 0.05
-_STAGES = {"head": 1, "stamps": 2, "walk": 3, "lidar": 4, "odometry": 5}
+_STAGES = {"head": 1, "stamps": 2, "walk": 3, "lidar": 4, "odometry": 5, "camera": 6}
+#: The data sets with RGB-D frames (the study: "data_0, data_3 and data_4 contain RGB and depth information").
+RGBD_DATASETS = ("data_0", "data_3", "data_4")
 
 
 def _rng(seed: int | None, dataset: str, stage: str) -> np.random.Generator:
@@ -78,7 +87,7 @@ def _sha256(path: Path) -> str:
 
 #: Modules whose code decides the simulator's output (their source is part of the cache key, so an
 #: edited simulator never serves a stale data set).
-_CODE_MODULES = ("world", "walk", "lidar", "odometry", "head", "make", "truth")
+_CODE_MODULES = ("world", "walk", "lidar", "odometry", "head", "make", "truth", "camera")
 
 
 def simulator_code_sha256() -> str:
@@ -88,6 +97,7 @@ def simulator_code_sha256() -> str:
     for name in _CODE_MODULES:
         h.update((here / f"{name}.py").read_bytes())
     h.update((here.parent / "logs" / "thor.py").read_bytes())
+    h.update((here.parent / "logs" / "rgbd.py").read_bytes())
     return h.hexdigest()
 
 
@@ -156,6 +166,96 @@ def true_walk(dataset: str, stamps_s: F64, seed: int | None) -> tuple[World, F64
     return world.in_frame(frame), pose_m, frame
 
 
+def walk_at(dataset: str, stamps_s: F64, query_s: F64, seed: int | None, frame: F64) -> F64:
+    """``(Q, 3)`` true body poses (map frame) at other times than the scans, e.g. camera frames.
+
+    The walk is the one of :func:`true_walk` (same plan, same gait phase); the poses are computed on
+    the union of the scan and query stamps, so that the gait phase integrates as densely as at the scans.
+    ``frame`` is the map frame from :func:`true_walk`. Queries before the first scan take its pose.
+    """
+    world = load_world(dataset)
+    cfg = WalkConfig.from_dict(world.walk, where=f"{dataset}: walk")
+    rng_walk = _rng(seed, dataset, "walk")
+    t_rel = np.asarray(stamps_s, dtype=np.float64) - stamps_s[0]
+    plan = plan_walk(world.route_m, world.route_mode, float(t_rel[-1]) + 1.0, cfg, rng_walk)
+    q = np.maximum(np.asarray(query_s, dtype=np.float64) - stamps_s[0], 0.0)
+    both = np.concatenate([t_rel, q])
+    order = np.argsort(both, kind="stable")
+    pose_w = np.empty((len(both), 3))
+    pose_w[order] = walk_poses(plan, both[order], cfg, phase_rad=float(rng_walk.uniform(0, 2 * np.pi)))
+    return se2_compose(se2_inverse(frame), pose_w[len(t_rel):])
+
+
+def _interp_pose(t_s: F64, pose: F64, query_s: F64) -> F64:
+    """Poses at ``query_s`` by linear interpolation (yaw unwrapped first), clamped at the ends."""
+    yaw = np.unwrap(pose[:, 2])
+    return np.stack([np.interp(query_s, t_s, pose[:, 0]), np.interp(query_s, t_s, pose[:, 1]),
+                     np.interp(query_s, t_s, yaw)], axis=1)
+
+
+def simulate_rgbd(out: Path, dataset: str, seed: int | None, stamps: F64, ts: F64, ang: F64, frame: F64,
+                  dr: F64, truth: Truth, model: KinectModel | None = None,
+                  chunk: int = 300) -> dict[str, object]:
+    """Write the RGB-D frames, calibration and ``texture_truth.npz`` of ``dataset`` into ``out``.
+
+    Parameters
+    ----------
+    stamps : (K,) lidar stamps;  ts, ang : the joint recording ``(N,)``, ``(2, N)``
+    frame : (3,) the map frame in the world frame;  dr : (K, 3) dead reckoning at the scans
+    truth : the data set's ground truth (its grid and occupancy)
+
+    Returns
+    -------
+    dict
+        What the manifest records about the frames.
+    """
+    model = KinectModel.reduced() if model is None else model
+    k = dataset_index(dataset)
+    rng = _rng(seed, dataset, "camera")
+    cam_t = camera_stamps(stamps, model.rate_hz, model.jitter_s, rng)
+    pose = walk_at(dataset, stamps, cam_t, seed, frame)
+    joints = joints_at(ts, ang, cam_t, method="interpolate")
+    odom = _interp_pose(stamps, dr, cam_t)
+    head = ThorHead()
+    T_map_body = transform(rot_z(pose[:, 2]), np.stack([pose[:, 0], pose[:, 1], np.full(len(pose), head.com_height_m)], axis=1))
+    T_map_depth = T_map_body @ T_body_depth(head, model, joints)
+    world = load_world(dataset)
+    scene = build_scene(world, frame)
+    ids = np.arange(len(cam_t), dtype=np.int64)
+    depth_mm = np.empty((len(cam_t), model.depth.height_px, model.depth.width_px), dtype=np.uint16)
+    floor_px = 0
+    for n, i0 in enumerate(range(0, len(cam_t), chunk)):
+        sl = slice(i0, i0 + chunk)
+        z, cosi, hit, _ = render(T_map_depth[sl], model.depth, scene, want_colour=False)
+        depth_mm[sl] = measure_depth(z, cosi, model, rng)
+        floor_px += int(np.sum(hit == 1))
+        _, _, _, albedo = render(T_map_depth[sl] @ model.T_depth_rgb, model.rgb, scene, want_colour=True)
+        write_rgb_mats(out, k, cam_t[sl], ids[sl], joints[sl], odom[sl], measure_rgb(albedo, model, rng),
+                       first_file=n + 1)
+    write_depth_mat(out / f"DEPTH_{k}.mat", cam_t, ids, joints, odom, depth_mm)
+    write_camera_params(out, model.depth.as_calib(), model.rgb.as_calib(), model.R_rgb_depth, model.t_rgb_depth_m)
+    floor = floor_cells(world, frame, truth.grid, truth.occupied)
+    tex = true_floor_texture(scene.textures, frame, truth.grid, floor)
+    g = truth.grid
+    np.savez_compressed(out / "texture_truth.npz", rgb=tex, floor=floor,
+                        grid=np.array([g.resolution_m, g.x_min_m, g.y_min_m, g.rows, g.cols], dtype=np.float64),
+                        stamps_s=cam_t, pose=pose)
+    return {"frames": int(len(cam_t)), "rate_hz": model.rate_hz,
+            "depth_px": [model.depth.width_px, model.depth.height_px], "rgb_px": [model.rgb.width_px, model.rgb.height_px],
+            "depth_missing": round(float(np.mean(depth_mm == 0)), 4), "floor_pixels": round(floor_px / depth_mm.size, 4),
+            "frames_before_first_scan": int(np.sum(cam_t < stamps[0])),
+            "frames_after_last_scan": int(np.sum(cam_t > stamps[-1]))}
+
+
+def load_texture_truth(folder: str | Path) -> tuple[GridSpec, NDArray[np.uint8], NDArray[np.bool_]]:
+    """``texture_truth.npz`` of a data set folder: the grid (map frame), the true floor colours
+    ``(rows, cols, 3)`` uint8 and the floor cells ``(rows, cols)`` bool."""
+    with np.load(Path(folder) / "texture_truth.npz") as z:
+        g = z["grid"]
+        spec = GridSpec(float(g[0]), float(g[1]), float(g[2]), int(g[3]), int(g[4]))
+        return spec, z["rgb"], z["floor"].astype(bool)
+
+
 def odometry(dataset: str, pose_m: F64, seed: int | None) -> tuple[F64, DriftDraw]:
     """``delta_pose`` of ``dataset`` for the true path ``pose_m`` (its world file's odometry errors)."""
     world = load_world(dataset)
@@ -171,7 +271,7 @@ def _files(dataset: str) -> dict[str, str]:
 
 def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir: str | Path | None = None,
              force: bool = False, duration_s: float | None = None, max_scans: int | None = None,
-             overview: bool = True, verbose: bool = False) -> Path:
+             overview: bool = True, verbose: bool = False, rgbd: bool = True) -> Path:
     """Make (or find in the cache) the simulated data set ``dataset`` under ``out_dir``.
 
     Parameters
@@ -193,6 +293,8 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
         Draw ``overview.png``.
     verbose : bool
         Print what happens.
+    rgbd : bool
+        Simulate the RGB-D camera too (data sets of :data:`RGBD_DATASETS` only).
 
     Returns
     -------
@@ -208,7 +310,8 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
         raise ValueError(f"unknown data set {dataset!r}; choose one of {', '.join(WORLD_NAMES)}")
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     with _exclusive(Path(out_dir) / f".{dataset}.lock"):
-        return _simulate(dataset, out_dir, seed, joint_dir, force, duration_s, max_scans, overview, verbose)
+        return _simulate(dataset, out_dir, seed, joint_dir, force, duration_s, max_scans, overview, verbose,
+                         rgbd and dataset in RGBD_DATASETS)
 
 
 @contextmanager
@@ -225,7 +328,8 @@ def _exclusive(lock_path: Path) -> Iterator[None]:
 
 
 def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: str | Path | None, force: bool,
-              duration_s: float | None, max_scans: int | None, overview: bool, verbose: bool) -> Path:
+              duration_s: float | None, max_scans: int | None, overview: bool, verbose: bool,
+              rgbd: bool = False) -> Path:
     clock = {"start": time.perf_counter()}
     timings: dict[str, float] = {}
 
@@ -238,7 +342,7 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
     names = _files(dataset)
     real = thor_joint_file(dataset, joint_dir)
     source_sha = _sha256(real) if real is not None else None
-    key = cache_key(dataset, seed, source_sha, duration_s, max_scans)
+    key = cache_key(dataset, seed, source_sha, duration_s, max_scans) + ("-rgbd" if rgbd else "")
     manifest_path = out / names["manifest"]
     if not force and manifest_path.exists():
         try:
@@ -246,6 +350,8 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
         except (OSError, ValueError):
             old = {}
         needed = [names[n] for n in ("lidar", "joint", "truth", "world")]
+        if rgbd:
+            needed += [f"DEPTH_{dataset_index(dataset)}.mat", "texture_truth.npz"]
         if old.get("cache_key") == key and all((out / n).exists() for n in needed):
             if verbose:
                 print(f"{dataset}: cached in {out} (same cache key {key[:12]}); use --force to make it again")
@@ -301,6 +407,10 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
     doc["map_frame_in_world"] = [float(v) for v in frame]
     (out / names["world"]).write_text(json.dumps(doc, indent=1) + "\n")
     lap("write_s")
+    rgbd_doc = None
+    if rgbd:
+        rgbd_doc = simulate_rgbd(out, dataset, seed, stamps, ts, ang, frame, dr, truth)
+        lap("camera_s")
     if overview:
         from ..plotting import plot_overview
 
@@ -336,6 +446,7 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
             "invalid": round(float(np.sum(readings < noise.range_min_m)) / n, 4),
         },
         "wall_hits_outside_occupied": int(np.sum(hits & ~occupied)),
+        "rgbd": rgbd_doc,
         "timings_s": timings,
         "total_s": round(sum(timings.values()), 3),
     }
@@ -354,6 +465,7 @@ def load_dataset(root: str | Path, dataset: str) -> tuple[ScanLog, Truth]:
         if not (d / names[key]).exists():
             raise FileNotFoundError(f"{d / names[key]} does not exist; run `pfslam simulate --dataset {dataset} --out {root}`")
     log = load_thor(d / names["lidar"], d / names["joint"], name=dataset, warn=False)
+    log.info["dataset_dir"] = str(d)  # where pfslam.texture finds the RGB-D frames, if any
     return log, Truth.load(d / names["truth"])
 
 
@@ -369,10 +481,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration-s", type=float, default=None, help="simulate only this many seconds")
     parser.add_argument("--max-scans", type=int, default=None, help="simulate at most this many scans")
     parser.add_argument("--no-overview", action="store_true", help="do not draw overview.png")
+    parser.add_argument("--no-rgbd", action="store_true",
+                        help=f"do not simulate the RGB-D camera (made for {', '.join(RGBD_DATASETS)} by default)")
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``pfslam simulate``."""
     simulate(args.dataset, args.out, seed=args.seed, joint_dir=args.joint_dir, force=args.force,
-             duration_s=args.duration_s, max_scans=args.max_scans, overview=not args.no_overview, verbose=True)
+             duration_s=args.duration_s, max_scans=args.max_scans, overview=not args.no_overview, verbose=True,
+             rgbd=not args.no_rgbd)
     return 0
