@@ -23,6 +23,10 @@ from .geometry import rot_y, rot_z, transform
 
 F64 = NDArray[np.float64]
 
+#: ``R_head_optical``: a camera's optical axes (x right, y down, z forward) in the head frame (x forward,
+#: y left, z up).
+R_HEAD_OPTICAL: F64 = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
 
 def scan_points_in_sensor(ranges_m: ArrayLike, angles_rad: ArrayLike) -> F64:
     """Beam end points in the sensor frame (x forward, y left, z up).
@@ -55,6 +59,14 @@ class ThorHead:
     head_above_com_m: float = 0.33
     lidar_above_head_m: float = 0.15
     has_joints: bool = True
+    kinect_above_head_m: float = 0.07
+
+    def T_head_kinect(self) -> F64:
+        """``(4, 4)`` the RGB-D camera's depth optical frame (x right, y down, z forward) in the head frame.
+
+        The course's Kinect sits 0.07 m above the head and looks along the head's x axis.
+        """
+        return transform(R_HEAD_OPTICAL, np.array([0.0, 0.0, self.kinect_above_head_m]))
 
     def T_body_head(self, neck_yaw_rad: ArrayLike, head_pitch_rad: ArrayLike) -> F64:
         """``(..., 4, 4)`` head pose in the body frame for the given joint angles."""

@@ -242,6 +242,9 @@ def _write_report(
         plot_slam_map(lo, g, track=est[: k + 1], title=f"{log.name}: map after scan {k}").savefig(
             out / f"map_scan{k:06d}.png", dpi=100
         )
+    from .texture import write_texture_outputs  # texture.png and texture_* when the data set has RGB-D
+
+    m.update(write_texture_outputs(log, stamps, est, out, truth=truth))
     (out / "metrics.json").write_text(json.dumps(json_safe(m), indent=2, allow_nan=False) + "\n")
     return m
 

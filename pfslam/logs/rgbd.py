@@ -49,6 +49,54 @@ CALIB_DIR = "cameraParam"
 CALIB_FILES = {"depth": "IRcam_Calib_result.pkl", "rgb": "RGBcamera_Calib_result.pkl", "extrinsics": "exParams.pkl"}
 
 
+@dataclass(frozen=True)
+class Intrinsics:
+    """A pinhole camera: focal lengths and principal point in pixels, image size.
+
+    Examples
+    --------
+    >>> k = Intrinsics(100.0, 100.0, 49.5, 39.5, 100, 80)
+    >>> k.project(np.array([[0.0, 0.0, 2.0]])).tolist()
+    [[49.5, 39.5]]
+    >>> k.scaled(2).width_px, k.scaled(2).cx_px
+    (50, 24.5)
+    """
+
+    fx_px: float
+    fy_px: float
+    cx_px: float
+    cy_px: float
+    width_px: int
+    height_px: int
+
+    def scaled(self, factor: int) -> Intrinsics:
+        """The same camera with pixels ``factor`` times larger (pixel centres kept consistent)."""
+        f = float(factor)
+        return Intrinsics(self.fx_px / f, self.fy_px / f, (self.cx_px + 0.5) / f - 0.5, (self.cy_px + 0.5) / f - 0.5,
+                          int(self.width_px // factor), int(self.height_px // factor))
+
+    def pixel_rays(self) -> F64:
+        """``(H·W, 3)`` rays ``[(u - cx) / fx, (v - cy) / fy, 1]`` of every pixel, row-major (``v`` then ``u``)."""
+        v, u = np.mgrid[0:self.height_px, 0:self.width_px].astype(np.float64)
+        return np.stack([(u.ravel() - self.cx_px) / self.fx_px, (v.ravel() - self.cy_px) / self.fy_px,
+                         np.ones(u.size)], axis=1)
+
+    def project(self, points_optical: ArrayLike) -> F64:
+        """``(N, 2)`` pixel coordinates ``[u, v]`` of ``(N, 3)`` points in the optical frame (``z > 0``)."""
+        p = np.asarray(points_optical, dtype=np.float64)
+        return np.stack([self.fx_px * p[:, 0] / p[:, 2] + self.cx_px, self.fy_px * p[:, 1] / p[:, 2] + self.cy_px], axis=1)
+
+    def as_calib(self) -> dict[str, Any]:
+        """The course's calibration dictionary (``fc``, ``cc``, ``kc``, ``alpha_c``, ``nx``, ``ny``), plain floats."""
+        return {"fc": [self.fx_px, self.fy_px], "cc": [self.cx_px, self.cy_px], "kc": [0.0] * 5,
+                "alpha_c": 0.0, "nx": self.width_px, "ny": self.height_px}
+
+    @classmethod
+    def from_calib(cls, d: dict[str, Any]) -> Intrinsics:
+        """Inverse of :meth:`as_calib`."""
+        return cls(float(d["fc"][0]), float(d["fc"][1]), float(d["cc"][0]), float(d["cc"][1]), int(d["nx"]), int(d["ny"]))
+
+
 def rgbd_files(k: int) -> dict[str, str]:
     """File names of data set ``k``: ``depth`` and the ``rgb`` pattern (``{j}`` = 1, 2, …)."""
     return {"depth": f"DEPTH_{k}.mat", "rgb": f"RGB_{k}_{{j}}.mat"}

@@ -16,8 +16,8 @@ image costs 2 M rays and 6 MB: data_0's 3,200 frames would take about 15 minutes
 reduced size a depth pixel covers 1–5 cm of floor at 1–4.5 m, the same order as the 5 cm map cell, so
 the texture map loses little, and the images of data_0 take well under a minute.
 
-Frames (``T_parent_child``, metres): the camera sits ``mount_above_head_m = 0.07`` above the head
-(the course's ``d_neck``) and turns with it::
+Frames (``T_parent_child``, metres): the camera sits ``ThorHead.kinect_above_head_m = 0.07`` above the
+head (the course's ``d_neck``) and turns with it (:meth:`pfslam.robot.ThorHead.T_head_kinect`)::
 
     T_world_depth = T_world_body @ T_body_head(neck_yaw, head_pitch) @ T_head_depth
     T_head_depth  = [R_head_optical | (0, 0, 0.07)]     R_head_optical = [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]
@@ -52,7 +52,6 @@ with the lidar scans, and the first and last frames may fall just outside the sc
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numba
 import numpy as np
@@ -60,62 +59,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..geometry import se2_compose, transform, transform_inverse
 from ..grid import GridSpec, fill_polygon
+from ..logs.rgbd import Intrinsics
+from ..robot import ThorHead
 from .lidar import SegmentGrid, walk_ray
 from .world import World
 
 F64 = NDArray[np.float64]
 U8 = NDArray[np.uint8]
-
-#: ``R_head_optical``: optical axes (x right, y down, z forward) in the head frame (x forward, z up).
-R_HEAD_OPTICAL: F64 = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """A pinhole camera: focal lengths and principal point in pixels, image size.
-
-    Examples
-    --------
-    >>> k = Intrinsics(100.0, 100.0, 49.5, 39.5, 100, 80)
-    >>> k.project(np.array([[0.0, 0.0, 2.0]])).tolist()
-    [[49.5, 39.5]]
-    >>> k.scaled(2).width_px, k.scaled(2).cx_px
-    (50, 24.5)
-    """
-
-    fx_px: float
-    fy_px: float
-    cx_px: float
-    cy_px: float
-    width_px: int
-    height_px: int
-
-    def scaled(self, factor: int) -> Intrinsics:
-        """The same camera with pixels ``factor`` times larger (pixel centres kept consistent)."""
-        f = float(factor)
-        return Intrinsics(self.fx_px / f, self.fy_px / f, (self.cx_px + 0.5) / f - 0.5, (self.cy_px + 0.5) / f - 0.5,
-                          int(self.width_px // factor), int(self.height_px // factor))
-
-    def pixel_rays(self) -> F64:
-        """``(H·W, 3)`` rays ``[(u - cx) / fx, (v - cy) / fy, 1]`` of every pixel, row-major (``v`` then ``u``)."""
-        v, u = np.mgrid[0:self.height_px, 0:self.width_px].astype(np.float64)
-        return np.stack([(u.ravel() - self.cx_px) / self.fx_px, (v.ravel() - self.cy_px) / self.fy_px,
-                         np.ones(u.size)], axis=1)
-
-    def project(self, points_optical: ArrayLike) -> F64:
-        """``(N, 2)`` pixel coordinates ``[u, v]`` of ``(N, 3)`` points in the optical frame (``z > 0``)."""
-        p = np.asarray(points_optical, dtype=np.float64)
-        return np.stack([self.fx_px * p[:, 0] / p[:, 2] + self.cx_px, self.fy_px * p[:, 1] / p[:, 2] + self.cy_px], axis=1)
-
-    def as_calib(self) -> dict[str, Any]:
-        """The course's calibration dictionary (``fc``, ``cc``, ``kc``, ``alpha_c``, ``nx``, ``ny``), plain floats."""
-        return {"fc": [self.fx_px, self.fy_px], "cc": [self.cx_px, self.cy_px], "kc": [0.0] * 5,
-                "alpha_c": 0.0, "nx": self.width_px, "ny": self.height_px}
-
-    @classmethod
-    def from_calib(cls, d: dict[str, Any]) -> Intrinsics:
-        """Inverse of :meth:`as_calib`."""
-        return cls(float(d["fc"][0]), float(d["fc"][1]), float(d["cc"][0]), float(d["cc"][1]), int(d["nx"]), int(d["ny"]))
 
 
 #: The course's Kinect v2 calibration at full resolution.
@@ -135,7 +85,6 @@ class KinectModel:
     rgb: Intrinsics = KINECT_RGB
     R_rgb_depth: F64 = field(default_factory=lambda: KINECT_R_RGB_DEPTH.copy())
     t_rgb_depth_m: F64 = field(default_factory=lambda: KINECT_T_RGB_DEPTH_M.copy())
-    mount_above_head_m: float = 0.07
     rate_hz: float = 10.0
     jitter_s: float = 0.002
     depth_min_m: float = 0.5
@@ -158,10 +107,6 @@ class KinectModel:
     def T_depth_rgb(self) -> F64:
         """``(4, 4)`` pose of the colour camera in the depth camera's frame."""
         return transform_inverse(self.T_rgb_depth)
-
-    def T_head_depth(self) -> F64:
-        """``(4, 4)`` pose of the depth camera's optical frame in the head frame."""
-        return transform(R_HEAD_OPTICAL, np.array([0.0, 0.0, self.mount_above_head_m]))
 
     def depth_sigma_m(self, z_m: ArrayLike) -> F64:
         """Axial depth noise (std, metres) at depth ``z_m``."""
@@ -498,10 +443,10 @@ def measure_rgb(rgb: NDArray[np.float32], model: KinectModel, rng: np.random.Gen
     return out.reshape(rgb.shape)
 
 
-def T_body_depth(head: Any, model: KinectModel, joints_rad: ArrayLike) -> F64:
+def T_body_depth(head: ThorHead, joints_rad: ArrayLike) -> F64:
     """``(F, 4, 4)`` depth-camera optical frame in the body frame for ``(F, 2)`` ``[neck_yaw, head_pitch]``."""
     j = np.asarray(joints_rad, dtype=np.float64).reshape(-1, 2)
-    return head.T_body_head(j[:, 0], j[:, 1]) @ model.T_head_depth()
+    return head.T_body_head(j[:, 0], j[:, 1]) @ head.T_head_kinect()
 
 
 def true_floor_texture(textures: FloorTextures, frame: ArrayLike, spec: GridSpec, floor: NDArray[np.bool_],
@@ -549,5 +494,5 @@ def floor_cells(world: World, frame: ArrayLike, spec: GridSpec, occupied: NDArra
     return inside.reshape(spec.shape) & ~occupied
 
 
-__all__ = ["Intrinsics", "KinectModel", "FloorTextures", "Scene", "build_scene", "render", "measure_depth",
+__all__ = ["KinectModel", "FloorTextures", "Scene", "build_scene", "render", "measure_depth",
            "measure_rgb", "camera_stamps", "floor_textures", "true_floor_texture", "floor_cells", "T_body_depth"]

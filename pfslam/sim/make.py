@@ -218,7 +218,7 @@ def simulate_rgbd(out: Path, dataset: str, seed: int | None, stamps: F64, ts: F6
     odom = _interp_pose(stamps, dr, cam_t)
     head = ThorHead()
     T_map_body = transform(rot_z(pose[:, 2]), np.stack([pose[:, 0], pose[:, 1], np.full(len(pose), head.com_height_m)], axis=1))
-    T_map_depth = T_map_body @ T_body_depth(head, model, joints)
+    T_map_depth = T_map_body @ T_body_depth(head, joints)
     world = load_world(dataset)
     scene = build_scene(world, frame)
     ids = np.arange(len(cam_t), dtype=np.int64)

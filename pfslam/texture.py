@@ -1,0 +1,386 @@
+"""The texture map: the floor coloured from the head-mounted RGB-D camera, along a trajectory.
+
+For each depth frame at stamp ``t`` (:class:`~pfslam.logs.rgbd.RgbdLog`):
+
+1. the body pose at ``t`` is interpolated from a trajectory (the filter's, or the truth) — linear in
+   ``x, y`` and in the unwrapped yaw; frames outside the trajectory's time span are skipped and counted;
+2. each depth pixel ``(u, v)`` with a reading ``Z`` back-projects to ``p_d = Z K_d⁻¹ [u, v, 1]ᵀ``;
+3. its colour is registered: ``p_rgb = R p_d + T`` (``exParams``) projects into the colour frame with the
+   same ``id`` at ``K_rgb p_rgb``; the nearest pixel gives the colour (frames without a colour frame are
+   skipped and counted);
+4. the point moves to the world,
+   ``p_w = T_world_body(x, y, yaw) · T_body_head(neck_yaw, head_pitch) · T_head_kinect · p_d``,
+   with the joint angles the frame carries;
+5. points with ``|z_w| <= floor_height_m`` are floor; each colours the grid cell under it.
+
+The cell's colour is a **weighted mean** of its samples with weight ``1 / Z²`` (``weighting =
+"inverse_depth_sq"``; ``"mean"`` is the plain running mean). The justification: a far sample is worse
+on every count — its pixel covers ``Z²`` more floor (so it blurs the pattern over neighbouring cells),
+its depth noise grows like ``Z²`` (so it lands in the wrong cell more often), and a heading error moves
+it by ``Z`` times the error. ``1 / Z²`` is the inverse of the footprint area, the weight that makes
+every square metre of floor seen count alike.
+
+The kernel is one numba loop over all pixels of all frames (about 43 M pixels for data_0), which
+accumulates weighted sums; the mean is their ratio.
+
+Metrics (:func:`texture_metrics`) against the true floor texture on the same grid, over the observed
+floor cells: PSNR (dB, on 0–255 RGB) and the mean CIE76 colour difference ΔE in CIELAB (D65); the
+coverage is the observed share of the true floor cells.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import cv2
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .geometry import rot_z, transform
+from .grid import GridSpec
+from .robot import ThorHead
+
+if TYPE_CHECKING:
+    from .logs.log import ScanLog
+    from .logs.rgbd import RgbdLog
+
+F64 = NDArray[np.float64]
+U8 = NDArray[np.uint8]
+
+WEIGHTINGS = ("inverse_depth_sq", "mean")
+
+
+@dataclass(frozen=True)
+class TextureConfig:
+    """Options of :func:`texture_map`.
+
+    Attributes
+    ----------
+    floor_height_m : float
+        Points with ``|z_world| <= floor_height_m`` are floor (3 σ of the depth noise at 3 m is 6 cm).
+    weighting : {"inverse_depth_sq", "mean"}
+        See the module docstring.
+    depth_min_m, depth_max_m : float
+        Readings outside are ignored.
+    """
+
+    floor_height_m: float = 0.06
+    weighting: str = "inverse_depth_sq"
+    depth_min_m: float = 0.5
+    depth_max_m: float = 4.5
+
+    def __post_init__(self) -> None:
+        if self.weighting not in WEIGHTINGS:
+            raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        if not self.floor_height_m > 0:
+            raise ValueError(f"floor_height_m must be positive, got {self.floor_height_m}")
+
+
+@dataclass(frozen=True, eq=False)
+class TextureMap:
+    """A texture map on a grid (map frame).
+
+    Attributes
+    ----------
+    grid : GridSpec
+    rgb : (rows, cols, 3) float32 — mean colour, 0–255; 0 where ``count == 0``
+    weight : (rows, cols) float64 — sum of the weights
+    count : (rows, cols) int64 — floor samples per cell
+    info : dict — frames used and skipped (with reasons), points, wall time
+    """
+
+    grid: GridSpec
+    rgb: NDArray[np.float32]
+    weight: F64
+    count: NDArray[np.int64]
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def observed(self) -> NDArray[np.bool_]:
+        """``(rows, cols)`` cells with at least one floor sample."""
+        return self.count > 0
+
+
+def interpolate_poses(stamps_s: ArrayLike, pose: ArrayLike, query_s: ArrayLike) -> tuple[F64, NDArray[np.bool_]]:
+    """Poses at ``query_s`` from a trajectory, and which queries lie inside its time span.
+
+    Parameters
+    ----------
+    stamps_s : (K,) array_like of float — increasing
+    pose : (K, 3) array_like of float — ``[x_m, y_m, yaw_rad]``
+    query_s : (Q,) array_like of float
+
+    Returns
+    -------
+    pose_q : (Q, 3) ndarray of float64
+        Linear in ``x, y`` and in the unwrapped yaw (then wrapped); clamped outside.
+    inside : (Q,) ndarray of bool
+        ``stamps_s[0] <= q <= stamps_s[-1]``.
+
+    Examples
+    --------
+    >>> p, ok = interpolate_poses([0.0, 1.0], [[0, 0, 3.0], [1, 0, -3.0]], [0.5, 2.0])
+    >>> p.round(3).tolist(), ok.tolist()
+    ([[0.5, 0.0, -3.142], [1.0, 0.0, -3.0]], [True, False])
+    """
+    t = np.asarray(stamps_s, dtype=np.float64)
+    p = np.asarray(pose, dtype=np.float64).reshape(-1, 3)
+    q = np.asarray(query_s, dtype=np.float64)
+    yaw = np.interp(q, t, np.unwrap(p[:, 2]))
+    out = np.stack([np.interp(q, t, p[:, 0]), np.interp(q, t, p[:, 1]), (yaw + np.pi) % (2 * np.pi) - np.pi], axis=1)
+    return out, (q >= t[0]) & (q <= t[-1])
+
+
+def camera_poses(pose: ArrayLike, joints_rad: ArrayLike, head: ThorHead | None = None) -> F64:
+    """``(F, 4, 4)`` ``T_world_depth = T_world_body · T_body_head(joints) · T_head_kinect``.
+
+    Parameters
+    ----------
+    pose : (F, 3) array_like of float — body poses ``[x_m, y_m, yaw_rad]`` (the body at ``com_height_m``)
+    joints_rad : (F, 2) array_like of float — ``[neck_yaw_rad, head_pitch_rad]``
+    """
+    head = ThorHead() if head is None else head
+    p = np.asarray(pose, dtype=np.float64).reshape(-1, 3)
+    j = np.asarray(joints_rad, dtype=np.float64).reshape(-1, 2)
+    T_world_body = transform(rot_z(p[:, 2]), np.stack([p[:, 0], p[:, 1], np.full(len(p), head.com_height_m)], axis=1))
+    return T_world_body @ head.T_body_head(j[:, 0], j[:, 1]) @ head.T_head_kinect()
+
+
+@numba.njit(cache=True)
+def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
+                rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
+                zmin: float, zmax: float, floor_h: float, inv_sq: bool,
+                x0: float, y0: float, res: float, sums: np.ndarray, wsum: np.ndarray, count: np.ndarray) -> int:
+    rows, cols = wsum.shape
+    hr, wr = rgb.shape[1], rgb.shape[2]
+    n_floor = 0
+    for f in range(T_wd.shape[0]):
+        if not use[f]:
+            continue
+        T = T_wd[f]
+        g = rgb_index[f]
+        d = depth[f]
+        for p in range(rays.shape[0]):
+            z = d[p]
+            if z < zmin or z > zmax:
+                continue
+            xd = rays[p, 0] * z
+            yd = rays[p, 1] * z
+            wz = T[2, 0] * xd + T[2, 1] * yd + T[2, 2] * z + T[2, 3]
+            if abs(wz) > floor_h:
+                continue
+            zr = A[2, 0] * xd + A[2, 1] * yd + A[2, 2] * z + A[2, 3]
+            if zr <= 0.0:
+                continue
+            xr = A[0, 0] * xd + A[0, 1] * yd + A[0, 2] * z + A[0, 3]
+            yr = A[1, 0] * xd + A[1, 1] * yd + A[1, 2] * z + A[1, 3]
+            u = int(np.floor(fxr * xr / zr + cxr + 0.5))
+            v = int(np.floor(fyr * yr / zr + cyr + 0.5))
+            if u < 0 or v < 0 or u >= wr or v >= hr:
+                continue
+            wx = T[0, 0] * xd + T[0, 1] * yd + T[0, 2] * z + T[0, 3]
+            wy = T[1, 0] * xd + T[1, 1] * yd + T[1, 2] * z + T[1, 3]
+            c = int(np.floor((wx - x0) / res))
+            r = int(np.floor((wy - y0) / res))
+            if r < 0 or c < 0 or r >= rows or c >= cols:
+                continue
+            w = 1.0 / (z * z) if inv_sq else 1.0
+            for ch in range(3):
+                sums[r, c, ch] += w * rgb[g, v, u, ch]
+            wsum[r, c] += w
+            count[r, c] += 1
+            n_floor += 1
+    return n_floor
+
+
+def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec,
+                config: TextureConfig | None = None, head: ThorHead | None = None) -> TextureMap:
+    """Colour the floor cells of ``grid`` from the frames of ``rgbd`` along a trajectory.
+
+    Parameters
+    ----------
+    rgbd : RgbdLog
+    stamps_s : (K,) array_like of float
+        Trajectory stamps (e.g. the scans').
+    pose : (K, 3) array_like of float
+        Body poses ``[x_m, y_m, yaw_rad]`` at ``stamps_s`` in the frame of ``grid``.
+    grid : GridSpec
+    config : TextureConfig, optional
+    head : ThorHead, optional
+
+    Returns
+    -------
+    TextureMap
+        ``info`` counts ``frames``, ``frames_used``, ``skipped_outside_trajectory``,
+        ``skipped_without_colour``, ``floor_points`` and gives ``wall_s``.
+
+    Raises
+    ------
+    ValueError
+        When no frame can be used (every one outside the trajectory or without colour).
+    """
+    t_start = time.perf_counter()
+    config = TextureConfig() if config is None else config
+    from .logs.rgbd import Intrinsics
+
+    k_d = Intrinsics.from_calib(rgbd.calib["depth"])
+    k_rgb = Intrinsics.from_calib(rgbd.calib["rgb"])
+    pose_q, inside = interpolate_poses(stamps_s, pose, rgbd.depth_stamps_s)
+    position = {int(i): n for n, i in enumerate(rgbd.rgb_ids)}
+    rgb_index = np.array([position.get(int(i), -1) for i in rgbd.depth_ids], dtype=np.int64)
+    has_colour = rgb_index >= 0
+    use = inside & has_colour
+    info: dict[str, Any] = {"frames": int(len(rgbd)), "frames_used": int(use.sum()),
+                            "skipped_outside_trajectory": int(np.sum(~inside)),
+                            "skipped_without_colour": int(np.sum(inside & ~has_colour))}
+    if not use.any():
+        raise ValueError(f"texture_map: no usable RGB-D frame ({info['skipped_outside_trajectory']} outside the "
+                         f"trajectory's {np.min(stamps_s):.3f} … {np.max(stamps_s):.3f} s, "
+                         f"{info['skipped_without_colour']} without a colour frame)")
+    T_wd = np.ascontiguousarray(camera_poses(pose_q, rgbd.depth_head_angles_rad, head))
+    A = np.zeros((4, 4))
+    A[:3, :3] = rgbd.calib["R"]
+    A[:3, 3] = rgbd.calib["T_m"]
+    A[3, 3] = 1.0
+    sums = np.zeros(grid.shape + (3,), dtype=np.float64)
+    wsum = np.zeros(grid.shape, dtype=np.float64)
+    count = np.zeros(grid.shape, dtype=np.int64)
+    depth = np.ascontiguousarray(rgbd.depth_m.reshape(len(rgbd), -1))
+    rgb = rgbd.rgb if len(rgbd.rgb) else np.zeros((1, k_rgb.height_px, k_rgb.width_px, 3), dtype=np.uint8)
+    n = _accumulate(T_wd, use, np.maximum(rgb_index, 0), depth, rgb, np.ascontiguousarray(k_d.pixel_rays()), A,
+                    k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
+                    config.floor_height_m, config.weighting == "inverse_depth_sq", grid.x_min_m, grid.y_min_m,
+                    grid.resolution_m, sums, wsum, count)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(wsum[..., None] > 0, sums / wsum[..., None], 0.0).astype(np.float32)
+    info["floor_points"] = int(n)
+    info["wall_s"] = round(time.perf_counter() - t_start, 3)
+    return TextureMap(grid, mean, wsum, count, info)
+
+
+def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float32]:
+    """CIELAB (D65) of sRGB colours ``(..., 3)`` on the 0–255 scale: ``L ∈ [0, 100]``, ``a``, ``b``.
+
+    >>> srgb_to_lab([[255, 255, 255], [0, 0, 0]]).round(1).tolist()
+    [[100.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    """
+    a = np.asarray(rgb, dtype=np.float32)
+    flat = (a.reshape(-1, 1, 3) / np.float32(255.0)).astype(np.float32)
+    lab = cv2.cvtColor(flat, cv2.COLOR_RGB2Lab)
+    return lab.reshape(a.shape)
+
+
+def texture_metrics(tmap: TextureMap, true_rgb: ArrayLike, true_floor: ArrayLike) -> dict[str, float | int]:
+    """Colour error of a texture map against the true floor texture on the same grid.
+
+    Parameters
+    ----------
+    tmap : TextureMap
+    true_rgb : (rows, cols, 3) array_like of uint8
+    true_floor : (rows, cols) array_like of bool
+
+    Returns
+    -------
+    dict
+        ``psnr_db`` (over the observed floor cells, 0–255 scale; ``inf`` for a perfect map),
+        ``delta_e_mean`` (CIE76 in CIELAB), ``coverage`` (observed floor cells / floor cells),
+        ``cells_observed_floor``, ``cells_observed_not_floor`` (colour put outside the floor, e.g. on
+        walls). NaN metrics when no floor cell is observed.
+    """
+    truth = np.asarray(true_rgb, dtype=np.float64)
+    floor = np.asarray(true_floor, dtype=bool)
+    if truth.shape[:2] != tmap.grid.shape or floor.shape != tmap.grid.shape:
+        raise ValueError(f"texture_metrics: truth of shape {truth.shape[:2]} for a map of {tmap.grid.shape}")
+    sel = tmap.observed & floor
+    n = int(sel.sum())
+    out: dict[str, float | int] = {"cells_observed_floor": n, "cells_observed_not_floor": int(np.sum(tmap.observed & ~floor)),
+                                   "coverage": n / max(int(floor.sum()), 1)}
+    if n == 0:
+        out.update(psnr_db=float("nan"), delta_e_mean=float("nan"))
+        return out
+    est = tmap.rgb[sel].astype(np.float64)
+    ref = truth[sel]
+    mse = float(np.mean((est - ref) ** 2))
+    out["psnr_db"] = float("inf") if mse == 0 else float(10.0 * np.log10(255.0**2 / mse))
+    out["delta_e_mean"] = float(np.mean(np.linalg.norm(srgb_to_lab(est) - srgb_to_lab(ref), axis=-1)))
+    return out
+
+
+def texture_image(tmap: TextureMap, background: tuple[int, int, int] = (40, 40, 40)) -> U8:
+    """``(rows, cols, 3)`` uint8 image of the map, row 0 at the top = the largest y (ROS map convention:
+    x to the right, y up); unobserved cells get ``background``."""
+    img = np.empty(tmap.grid.shape + (3,), dtype=np.uint8)
+    img[:] = np.asarray(background, dtype=np.uint8)
+    obs = tmap.observed
+    img[obs] = np.clip(np.rint(tmap.rgb[obs]), 0, 255).astype(np.uint8)
+    return np.ascontiguousarray(img[::-1])
+
+
+# --- pfslam run ------------------------------------------------------------------------------------
+
+
+def find_rgbd(log: ScanLog) -> tuple[Path, int] | None:
+    """The folder and data set number of ``log``'s RGB-D frames, or ``None`` (``log.info["dataset_dir"]``
+    set by :func:`pfslam.sim.make.load_dataset`, holding ``DEPTH_K.mat``)."""
+    from .logs.rgbd import has_rgbd
+
+    folder = log.info.get("dataset_dir")
+    if folder is None or not log.name.startswith("data_"):
+        return None
+    try:
+        k = int(log.name.split("_", 1)[1])
+    except ValueError:
+        return None
+    return (Path(folder), k) if has_rgbd(folder, k) else None
+
+
+def write_texture_outputs(log: ScanLog, stamps_s: ArrayLike, pose: ArrayLike, out_dir: str | Path,
+                          truth: Any = None, config: TextureConfig | None = None) -> dict[str, Any]:
+    """``pfslam run``'s texture step: ``texture.png`` and the ``texture_*`` metrics, when the data set has RGB-D.
+
+    Returns the entries for ``metrics.json``: without RGB-D only ``texture`` (a sentence saying so);
+    with it ``texture_psnr_db``, ``texture_delta_e``, ``texture_coverage`` (filter's poses),
+    ``texture_true_pose_psnr_db``, ``texture_true_pose_delta_e`` (the same frames on the true poses, when
+    the data set has ground truth), ``texture_wall_s`` and ``texture_info`` (frame counts).
+    """
+    found = find_rgbd(log)
+    if found is None:
+        return {"texture": f"{log.name}: no RGB-D frames (the study's data_0, data_3 and data_4 have them); no texture map"}
+    folder, k = found
+    from .logs.rgbd import read_rgbd
+    from .plotting_texture import plot_texture_map
+
+    t0 = time.perf_counter()
+    rgbd = read_rgbd(folder, k)
+    t_read = time.perf_counter() - t0
+    m: dict[str, Any] = {"texture": f"texture map from {len(rgbd)} RGB-D frames of {folder}"}
+    ref = None
+    if (folder / "texture_truth.npz").exists():
+        from .sim.make import load_texture_truth
+
+        ref = load_texture_truth(folder)
+    grid = ref[0] if ref is not None else _grid_around(np.asarray(pose))
+    tmap = texture_map(rgbd, stamps_s, pose, grid, config)
+    m["texture_wall_s"] = round(t_read + tmap.info["wall_s"], 3)
+    m["texture_info"] = {**tmap.info, "reader": rgbd.info}
+    if ref is not None:
+        s = texture_metrics(tmap, ref[1], ref[2])
+        m.update(texture_psnr_db=s["psnr_db"], texture_delta_e=s["delta_e_mean"], texture_coverage=s["coverage"])
+        if truth is not None:
+            true_map = texture_map(rgbd, truth.stamps_s, truth.pose, grid, config)
+            st = texture_metrics(true_map, ref[1], ref[2])
+            m.update(texture_true_pose_psnr_db=st["psnr_db"], texture_true_pose_delta_e=st["delta_e_mean"],
+                     texture_true_pose_coverage=st["coverage"])
+    title = f"{log.name}: texture map" + (f", PSNR {m['texture_psnr_db']:.1f} dB" if "texture_psnr_db" in m else "")
+    plot_texture_map(tmap, track=np.asarray(pose), title=title).savefig(Path(out_dir) / "texture.png", dpi=150)
+    return m
+
+
+def _grid_around(pose: F64, margin_m: float = 6.0, resolution_m: float = 0.05) -> GridSpec:
+    lo = pose[:, :2].min(axis=0)
+    hi = pose[:, :2].max(axis=0)
+    return GridSpec.covering(resolution_m, lo, hi, margin_m=margin_m)
