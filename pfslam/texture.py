@@ -13,8 +13,8 @@ For each depth frame at stamp ``t`` (:class:`~pfslam.logs.rgbd.RgbdLog`):
    with the joint angles the frame carries;
 5. points with ``|z_w| <= floor_height_m`` are floor; each colours the grid cell under it.
 
-The cell's colour is a **weighted mean** of its samples with weight ``1 / Z²`` (``weighting =
-"inverse_depth_sq"``; ``"mean"`` is the plain running mean). The justification: a far sample is worse
+The cell's colour is a **weighted mean** of its samples with weight ``1 / Z²``
+(:attr:`TextureConfig.depth_power` = 2; 0 is the plain running mean). The justification: a far sample is worse
 on every count — its pixel covers ``Z²`` more floor (so it blurs the pattern over neighbouring cells),
 its depth noise grows like ``Z²`` (so it lands in the wrong cell more often), and a heading error moves
 it by ``Z`` times the error. ``1 / Z²`` is the inverse of the footprint area, the weight that makes
@@ -51,9 +51,6 @@ if TYPE_CHECKING:
 F64 = NDArray[np.float64]
 U8 = NDArray[np.uint8]
 
-WEIGHTINGS = ("inverse_depth_sq", "mean")
-
-
 @dataclass(frozen=True)
 class TextureConfig:
     """Options of :func:`texture_map`.
@@ -62,22 +59,23 @@ class TextureConfig:
     ----------
     floor_height_m : float
         Points with ``|z_world| <= floor_height_m`` are floor (3 σ of the depth noise at 3 m is 6 cm).
-    weighting : {"inverse_depth_sq", "mean"}
-        See the module docstring.
+    depth_power : float
+        Each sample weighs ``Z^-depth_power``: 2 (default) is the ``1 / Z²`` rule of the module
+        docstring, 0 the plain running mean.
     depth_min_m, depth_max_m : float
         Readings outside are ignored.
     """
 
     floor_height_m: float = 0.06
-    weighting: str = "inverse_depth_sq"
+    depth_power: float = 2.0
     depth_min_m: float = 0.5
     depth_max_m: float = 4.5
 
     def __post_init__(self) -> None:
-        if self.weighting not in WEIGHTINGS:
-            raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         if not self.floor_height_m > 0:
             raise ValueError(f"floor_height_m must be positive, got {self.floor_height_m}")
+        if not self.depth_min_m > 0:
+            raise ValueError(f"depth_min_m must be positive, got {self.depth_min_m}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,7 +151,7 @@ def camera_poses(pose: ArrayLike, joints_rad: ArrayLike, head: ThorHead | None =
 @numba.njit(cache=True)
 def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
                 rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
-                zmin: float, zmax: float, floor_h: float, inv_sq: bool,
+                zmin: float, zmax: float, floor_h: float, power: float,
                 x0: float, y0: float, res: float, sums: np.ndarray, wsum: np.ndarray, count: np.ndarray) -> int:
     rows, cols = wsum.shape
     hr, wr = rgb.shape[1], rgb.shape[2]
@@ -188,7 +186,7 @@ def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth:
             r = int(np.floor((wy - y0) / res))
             if r < 0 or c < 0 or r >= rows or c >= cols:
                 continue
-            w = 1.0 / (z * z) if inv_sq else 1.0
+            w = z ** -power
             for ch in range(3):
                 sums[r, c, ch] += w * rgb[g, v, u, ch]
             wsum[r, c] += w
@@ -253,7 +251,7 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     rgb = rgbd.rgb if len(rgbd.rgb) else np.zeros((1, k_rgb.height_px, k_rgb.width_px, 3), dtype=np.uint8)
     n = _accumulate(T_wd, use, np.maximum(rgb_index, 0), depth, rgb, np.ascontiguousarray(k_d.pixel_rays()), A,
                     k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
-                    config.floor_height_m, config.weighting == "inverse_depth_sq", grid.x_min_m, grid.y_min_m,
+                    config.floor_height_m, float(config.depth_power), grid.x_min_m, grid.y_min_m,
                     grid.resolution_m, sums, wsum, count)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(wsum[..., None] > 0, sums / wsum[..., None], 0.0).astype(np.float32)
@@ -271,7 +269,7 @@ def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float32]:
     a = np.asarray(rgb, dtype=np.float32)
     flat = (a.reshape(-1, 1, 3) / np.float32(255.0)).astype(np.float32)
     lab = cv2.cvtColor(flat, cv2.COLOR_RGB2Lab)
-    return lab.reshape(a.shape)
+    return np.asarray(lab, dtype=np.float32).reshape(a.shape)
 
 
 def texture_metrics(tmap: TextureMap, true_rgb: ArrayLike, true_floor: ArrayLike) -> dict[str, float | int]:
