@@ -16,6 +16,7 @@ parts:
       - file: _generated/07_full_filter
       - file: _generated/08_benchmark
       - file: _generated/09_ablations
+      - file: _generated/10_texture
   - caption: Report
     chapters:
       - file: _generated/report/index

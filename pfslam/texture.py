@@ -148,6 +148,29 @@ def camera_poses(pose: ArrayLike, joints_rad: ArrayLike, head: ThorHead | None =
     return T_world_body @ head.T_body_head(j[:, 0], j[:, 1]) @ head.T_head_kinect()
 
 
+def floor_pixels(depth_m: ArrayLike, calib: dict[str, Any], T_world_depth: ArrayLike,
+                 config: TextureConfig | None = None) -> NDArray[np.bool_]:
+    """``(H, W)`` mask of the depth pixels of one frame that :func:`texture_map` keeps as floor.
+
+    Parameters
+    ----------
+    depth_m : (H, W) array_like of float — depth along the optical axis, 0 = no reading
+    calib : dict — :attr:`pfslam.logs.rgbd.RgbdLog.calib`
+    T_world_depth : (4, 4) array_like of float — the frame's pose (:func:`camera_poses`)
+    config : TextureConfig, optional
+    """
+    from .logs.rgbd import Intrinsics
+
+    config = TextureConfig() if config is None else config
+    d = np.asarray(depth_m, dtype=np.float64)
+    rays = Intrinsics.from_calib(calib["depth"]).pixel_rays()
+    z = d.ravel()
+    T = np.asarray(T_world_depth, dtype=np.float64)
+    world_z = (rays * z[:, None]) @ T[2, :3] + T[2, 3]
+    ok = (z >= config.depth_min_m) & (z <= config.depth_max_m) & (np.abs(world_z) <= config.floor_height_m)
+    return ok.reshape(d.shape)
+
+
 @numba.njit(cache=True)
 def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
                 rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
