@@ -185,3 +185,17 @@ def test_calibration_pickles_may_not_hold_objects(tmp_path):
     p.write_bytes(pickle.dumps({"fc": np.array([1.0, 2.0])}))  # a NumPy array is a class
     with pytest.raises(pickle.UnpicklingError, match="refusing"):
         read_calib_pickle(p)
+
+
+@pytest.mark.slow
+def test_a_data_set_made_again_keeps_no_old_frames(tmp_path, monkeypatch):
+    from pfslam.sim.make import simulate
+
+    monkeypatch.delenv("PFSLAM_DATA_DIR", raising=False)
+    d = simulate("data_3", tmp_path, seed=0, max_scans=40, overview=False)
+    (d / "RGB_3_7.mat").write_bytes(b"stale")
+    assert (d / "DEPTH_3.mat").exists() and (d / "texture_truth.npz").exists()
+    simulate("data_3", tmp_path, seed=0, max_scans=40, overview=False, force=True)
+    assert not (d / "RGB_3_7.mat").exists() and sorted(p.name for p in d.glob("RGB_3_*.mat")) == ["RGB_3_1.mat"]
+    simulate("data_3", tmp_path, seed=0, max_scans=40, overview=False, rgbd=False)
+    assert not (d / "DEPTH_3.mat").exists() and not list(d.glob("RGB_3_*.mat"))

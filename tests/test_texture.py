@@ -160,3 +160,18 @@ def test_pfslam_run_writes_the_texture_map_of_a_simulated_set(tmp_path, monkeypa
     for key in ("texture_psnr_db", "texture_delta_e", "texture_coverage", "texture_true_pose_psnr_db"):
         assert isinstance(saved[key], float), key
     assert m["texture_true_pose_psnr_db"] > 20.0 and saved["texture_info"]["frames_used"] >= 10
+
+
+def test_a_missing_colour_file_leaves_its_depth_frames_without_colour(tmp_path):
+    from pfslam.logs.rgbd import RGB_FRAMES_PER_FILE, read_rgbd, write_camera_params, write_depth_mat, write_rgb_mats
+
+    n = RGB_FRAMES_PER_FILE + 5
+    t = np.arange(n) * 0.1
+    head = np.tile(LOOK_DOWN, (n, 1))
+    write_depth_mat(tmp_path / "DEPTH_0.mat", t, np.arange(n), head, np.zeros((n, 3)),
+                    np.full((n, K.height_px, K.width_px), 1260, np.uint16))
+    write_rgb_mats(tmp_path, 0, t, np.arange(n), head, np.zeros((n, 3)), _uniform([9, 9, 9], n))
+    write_camera_params(tmp_path, K.as_calib(), K.as_calib(), np.eye(3), np.zeros(3))
+    (tmp_path / "RGB_0_1.mat").unlink()
+    tm = texture_map(read_rgbd(tmp_path, 0), [0.0, 100.0], [[0, 0, 0], [0, 0, 0]], GRID)
+    assert tm.info["skipped_without_colour"] == RGB_FRAMES_PER_FILE and tm.info["frames_used"] == 5

@@ -43,7 +43,7 @@ from ..data import dataset_index, thor_joint_file
 from ..geometry import rot_z, se2_compose, se2_inverse, transform
 from ..logs.joints import joints_at
 from ..logs.log import ScanLog
-from ..logs.rgbd import write_camera_params, write_depth_mat, write_rgb_mats
+from ..logs.rgbd import RGB_FRAMES_PER_FILE, write_camera_params, write_depth_mat, write_rgb_mats
 from ..logs.thor import THOR_BEAM_ANGLES_RAD, THOR_RANGE_MAX_M, load_thor, read_joint_mat, write_joint_mat, write_lidar_mat
 from ..eval.metrics import ate_rmse
 from ..grid import GridSpec
@@ -194,8 +194,7 @@ def _interp_pose(t_s: F64, pose: F64, query_s: F64) -> F64:
 
 
 def simulate_rgbd(out: Path, dataset: str, seed: int | None, stamps: F64, ts: F64, ang: F64, frame: F64,
-                  dr: F64, truth: Truth, model: KinectModel | None = None,
-                  chunk: int = 300) -> dict[str, object]:
+                  dr: F64, truth: Truth, model: KinectModel | None = None) -> dict[str, object]:
     """Write the RGB-D frames, calibration and ``texture_truth.npz`` of ``dataset`` into ``out``.
 
     Parameters
@@ -224,6 +223,7 @@ def simulate_rgbd(out: Path, dataset: str, seed: int | None, stamps: F64, ts: F6
     ids = np.arange(len(cam_t), dtype=np.int64)
     depth_mm = np.empty((len(cam_t), model.depth.height_px, model.depth.width_px), dtype=np.uint16)
     floor_px = 0
+    chunk = RGB_FRAMES_PER_FILE  # render one colour file's frames at a time (memory stays small)
     for n, i0 in enumerate(range(0, len(cam_t), chunk)):
         sl = slice(i0, i0 + chunk)
         z, cosi, hit, _ = render(T_map_depth[sl], model.depth, scene, want_colour=False)
@@ -240,11 +240,23 @@ def simulate_rgbd(out: Path, dataset: str, seed: int | None, stamps: F64, ts: F6
     np.savez_compressed(out / "texture_truth.npz", rgb=tex, floor=floor,
                         grid=np.array([g.resolution_m, g.x_min_m, g.y_min_m, g.rows, g.cols], dtype=np.float64),
                         stamps_s=cam_t, pose=pose)
-    return {"frames": int(len(cam_t)), "rate_hz": model.rate_hz,
+    n_files = (len(cam_t) + chunk - 1) // chunk
+    return {"files": {"depth": f"DEPTH_{k}.mat", "rgb": [f"RGB_{k}_{j}.mat" for j in range(1, n_files + 1)],
+                      "calibration": "cameraParam/", "texture_truth": "texture_truth.npz"},
+            "frames": int(len(cam_t)), "rate_hz": model.rate_hz,
             "depth_px": [model.depth.width_px, model.depth.height_px], "rgb_px": [model.rgb.width_px, model.rgb.height_px],
             "depth_missing": round(float(np.mean(depth_mm == 0)), 4), "floor_pixels": round(floor_px / depth_mm.size, 4),
             "frames_before_first_scan": int(np.sum(cam_t < stamps[0])),
             "frames_after_last_scan": int(np.sum(cam_t > stamps[-1]))}
+
+
+def _remove_rgbd_files(out: Path, k: int) -> None:
+    import re
+
+    pattern = re.compile(rf"^(DEPTH_{k}\.mat|RGB_{k}_\d+\.mat|texture_truth\.npz)$")
+    for p in out.iterdir() if out.exists() else []:
+        if pattern.match(p.name):
+            p.unlink()
 
 
 def load_texture_truth(folder: str | Path) -> tuple[GridSpec, NDArray[np.uint8], NDArray[np.bool_]]:
@@ -408,6 +420,7 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
     (out / names["world"]).write_text(json.dumps(doc, indent=1) + "\n")
     lap("write_s")
     rgbd_doc = None
+    _remove_rgbd_files(out, dataset_index(dataset))  # a data set made again must not keep old frames
     if rgbd:
         rgbd_doc = simulate_rgbd(out, dataset, seed, stamps, ts, ang, frame, dr, truth)
         lap("camera_s")
