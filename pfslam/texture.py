@@ -49,7 +49,6 @@ if TYPE_CHECKING:
     from .logs.rgbd import RgbdLog
 
 F64 = NDArray[np.float64]
-U8 = NDArray[np.uint8]
 
 @dataclass(frozen=True)
 class TextureConfig:
@@ -331,16 +330,6 @@ def texture_metrics(tmap: TextureMap, true_rgb: ArrayLike, true_floor: ArrayLike
     return out
 
 
-def texture_image(tmap: TextureMap, background: tuple[int, int, int] = (40, 40, 40)) -> U8:
-    """``(rows, cols, 3)`` uint8 image of the map, row 0 at the top = the largest y (ROS map convention:
-    x to the right, y up); unobserved cells get ``background``."""
-    img = np.empty(tmap.grid.shape + (3,), dtype=np.uint8)
-    img[:] = np.asarray(background, dtype=np.uint8)
-    obs = tmap.observed
-    img[obs] = np.clip(np.rint(tmap.rgb[obs]), 0, 255).astype(np.uint8)
-    return np.ascontiguousarray(img[::-1])
-
-
 # --- pfslam run ------------------------------------------------------------------------------------
 
 
@@ -391,11 +380,13 @@ def write_texture_outputs(log: ScanLog, stamps_s: ArrayLike, pose: ArrayLike, ou
     if ref is not None:
         s = texture_metrics(tmap, ref[1], ref[2])
         m.update(texture_psnr_db=s["psnr_db"], texture_delta_e=s["delta_e_mean"], texture_coverage=s["coverage"])
-        if truth is not None:
-            true_map = texture_map(rgbd, truth.stamps_s, truth.pose, grid, config)
-            st = texture_metrics(true_map, ref[1], ref[2])
-            m.update(texture_true_pose_psnr_db=st["psnr_db"], texture_true_pose_delta_e=st["delta_e_mean"],
-                     texture_true_pose_coverage=st["coverage"])
+        if truth is not None:  # the true poses over the same time span as the run (e.g. --max-scans)
+            st = np.asarray(stamps_s, dtype=np.float64)
+            span = (truth.stamps_s >= st[0] - 1e-6) & (truth.stamps_s <= st[-1] + 1e-6)
+            true_map = texture_map(rgbd, truth.stamps_s[span], truth.pose[span], grid, config)
+            s_true = texture_metrics(true_map, ref[1], ref[2])
+            m.update(texture_true_pose_psnr_db=s_true["psnr_db"], texture_true_pose_delta_e=s_true["delta_e_mean"],
+                     texture_true_pose_coverage=s_true["coverage"])
     title = f"{log.name}: texture map" + (f", PSNR {m['texture_psnr_db']:.1f} dB" if "texture_psnr_db" in m else "")
     plot_texture_map(tmap, track=np.asarray(pose), title=title).savefig(Path(out_dir) / "texture.png", dpi=150)
     return m
