@@ -180,11 +180,18 @@ def test_missing_depth_or_calibration_is_one_clear_error(tmp_path):
         read_rgbd(tmp_path, 0)
 
 
-def test_calibration_pickles_may_not_hold_objects(tmp_path):
-    p = tmp_path / "evil.pkl"
-    p.write_bytes(pickle.dumps({"fc": np.array([1.0, 2.0])}))  # a NumPy array is a class
-    with pytest.raises(pickle.UnpicklingError, match="refusing"):
-        read_calib_pickle(p)
+def test_calibration_pickles_may_hold_arrays_but_no_other_object(tmp_path):
+    from fractions import Fraction
+
+    ok = tmp_path / "course.pkl"
+    ok.write_bytes(pickle.dumps({b"fc": np.array([1.0, 2.0]), "nx": np.int64(512)}, protocol=2))  # as in Python 2
+    doc = read_calib_pickle(ok)
+    np.testing.assert_array_equal(doc["fc"], [1.0, 2.0])
+    assert doc["nx"] == 512
+    evil = tmp_path / "evil.pkl"
+    evil.write_bytes(pickle.dumps({"fc": Fraction(1, 3)}))
+    with pytest.raises(pickle.UnpicklingError, match="refusing fractions.Fraction"):
+        read_calib_pickle(evil)
 
 
 @pytest.mark.slow

@@ -22,8 +22,9 @@ per pixel, ``name`` ``"rgb"`` or ``"depth"``, ``tr`` unused (0).
 :func:`read_rgbd` reads a folder back into an :class:`RgbdLog`. It is forgiving where a partial data
 set is still useful and strict where nothing would be: an unreadable (missing, truncated) ``RGB_K_j.mat``
 or a frame of the wrong shape is skipped and counted in ``info``; a missing ``DEPTH_K.mat`` or
-calibration is one clear error. The calibration pickles hold only plain lists and numbers and are read
-with an unpickler that refuses every class, so a foreign file cannot run code.
+calibration is one clear error. pfslam writes the calibration pickles with plain lists and numbers; they are
+read with an unpickler that admits nothing but NumPy arrays (as in the course's own files), so a foreign
+file cannot run code.
 """
 
 from __future__ import annotations
@@ -169,13 +170,26 @@ def write_camera_params(folder: str | os.PathLike[str], depth_calib: dict[str, A
         (d / CALIB_FILES[key]).write_bytes(pickle.dumps(doc, protocol=2))
 
 
+#: The only globals a calibration pickle may name: what NumPy arrays and scalars pickle to (the course's
+#: own files hold arrays). Anything else — the way a pickle runs code — is refused.
+_PICKLE_ALLOWED = {
+    ("numpy.core.multiarray", "_reconstruct"), ("numpy._core.multiarray", "_reconstruct"),
+    ("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar"),
+    ("numpy", "ndarray"), ("numpy", "dtype"),
+    ("_codecs", "encode"),  # how protocol 2 spells a bytes object (the array's data) in Python 3
+}
+
+
 class _PlainUnpickler(pickle.Unpickler):
-    def find_class(self, module: str, name: str) -> Any:  # noqa: D102 - refuse every class
-        raise pickle.UnpicklingError(f"refusing {module}.{name}: calibration files hold only lists and numbers")
+    def find_class(self, module: str, name: str) -> Any:  # noqa: D102 - only NumPy's array reconstruction
+        if (module, name) in _PICKLE_ALLOWED:
+            return super().find_class(module, name)
+        raise pickle.UnpicklingError(f"refusing {module}.{name}: calibration files hold only numbers and arrays")
 
 
 def read_calib_pickle(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """A calibration pickle of plain values, read without ever importing a class."""
+    """A calibration pickle of numbers, lists and NumPy arrays (keys ``str`` or Python 2 ``bytes``),
+    read without importing any other class."""
     doc = _PlainUnpickler(io.BytesIO(Path(path).read_bytes()), encoding="latin1").load()
     if not isinstance(doc, dict):
         raise ValueError(f"{path}: expected a dictionary, got {type(doc).__name__}")
@@ -224,6 +238,13 @@ def _read_cell(path: Path, var: str, last: str) -> list[dict[str, Any]]:
     return out
 
 
+def _depth_m(frames_mm: list[np.ndarray]) -> NDArray[np.float32]:
+    out = np.empty((len(frames_mm),) + frames_mm[0].shape, dtype=np.float32)
+    for i, f in enumerate(frames_mm):
+        np.divide(f, np.float32(1000.0), out=out[i], dtype=np.float32)
+    return out
+
+
 def has_rgbd(folder: str | os.PathLike[str], k: int) -> bool:
     """Whether ``folder`` holds ``DEPTH_K.mat`` (the RGB-D part of data set ``k``)."""
     return (Path(folder) / rgbd_files(k)["depth"]).exists()
@@ -268,6 +289,7 @@ def read_rgbd(folder: str | os.PathLike[str], k: int) -> RgbdLog:
     pat = re.compile(rf"^RGB_{k}_(\d+)\.mat$")
     files = sorted((int(m.group(1)), p) for p in d.iterdir() if (m := pat.match(p.name)))
     rgb: list[dict[str, Any]] = []
+    rgb_blocks: list[np.ndarray] = []
     for _, p in files:
         info["rgb_files"] += 1
         try:
@@ -278,17 +300,19 @@ def read_rgbd(folder: str | os.PathLike[str], k: int) -> RgbdLog:
         info["rgb_frames_in"] += len(frames)
         ok = [f for f in frames if f["data"].shape == (rh, rw, 3) and f["data"].dtype == np.uint8]
         info["rgb_frames_bad_shape"] += len(frames) - len(ok)
+        if ok:
+            rgb_blocks.append(np.stack([f.pop("data") for f in ok]))  # one array per file, not per frame
         rgb += ok
     order = np.argsort([f["t"] for f in good], kind="stable")
     good = [good[i] for i in order]
     return RgbdLog(
         depth_stamps_s=np.array([f["t"] for f in good], dtype=np.float64),
         depth_ids=np.array([f["id"] for f in good], dtype=np.int64),
-        depth_m=(np.stack([f["data"] for f in good]).astype(np.float32) / np.float32(1000.0)),
+        depth_m=_depth_m([f["data"] for f in good]),
         depth_head_angles_rad=np.stack([f["head_angles"][:2] for f in good]),
         rgb_stamps_s=np.array([f["t"] for f in rgb], dtype=np.float64),
         rgb_ids=np.array([f["id"] for f in rgb], dtype=np.int64),
-        rgb=np.stack([f["data"] for f in rgb]) if rgb else np.zeros((0, rh, rw, 3), dtype=np.uint8),
+        rgb=np.concatenate(rgb_blocks) if rgb_blocks else np.zeros((0, rh, rw, 3), dtype=np.uint8),
         calib=calib,
         info=info,
     )
