@@ -153,8 +153,8 @@ def test_pfslam_run_writes_the_texture_map_of_a_simulated_set(tmp_path, monkeypa
     monkeypatch.delenv("PFSLAM_DATA_DIR", raising=False)  # the synthetic head motion: no real data needed
     simulate("data_0", tmp_path / "sim", seed=0, max_scans=160, overview=False)
     log, truth = load_dataset(tmp_path / "sim", "data_0")
-    m = run_and_report(log, SlamConfig(particles=20, noise=1e-3, seed=0, map_half_width_m=20.0), tmp_path / "out",
-                       truth=truth)
+    config = SlamConfig(particles=20, seed=0).with_({"motion.noise.std": 1e-3, "map.half_width_m": 20.0})
+    m = run_and_report(log, config, tmp_path / "out", truth=truth)
     saved = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert (tmp_path / "out" / "texture.png").exists()
     for key in ("texture_psnr_db", "texture_delta_e", "texture_coverage", "texture_true_pose_psnr_db"):
