@@ -9,7 +9,6 @@ import pytest
 
 from pfslam.grid import GridSpec
 from pfslam.logs.rgbd import Intrinsics, RgbdLog
-from pfslam.robot import ThorHead
 from pfslam.sim.camera import build_scene, floor_cells, measure_depth, render, true_floor_texture, KinectModel
 from pfslam.sim.world import parse_world, rasterise
 from pfslam.texture import (TextureConfig, TextureMap, camera_poses, interpolate_poses, srgb_to_lab, texture_map,
