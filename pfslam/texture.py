@@ -18,7 +18,8 @@ The cell's colour is a **weighted mean** of its samples with weight ``1 / Z²``
 on every count — its pixel covers ``Z²`` more floor (so it blurs the pattern over neighbouring cells),
 its depth noise grows like ``Z²`` (so it lands in the wrong cell more often), and a heading error moves
 it by ``Z`` times the error. ``1 / Z²`` is the inverse of the footprint area, the weight that makes
-every square metre of floor seen count alike.
+every square metre of floor seen count alike. Measured on data_0 with the true poses it is a small gain:
+35.9 dB against 35.7 dB for the plain mean (ΔE 0.77 against 0.80); higher powers change nothing more.
 
 The kernel is one numba loop over all pixels of all frames (about 43 M pixels for data_0), which
 accumulates weighted sums; the mean is their ratio.
