@@ -1,0 +1,585 @@
+"""``N`` occupancy maps on shared copy-on-write tiles: one pool, one tile table per particle.
+
+A Rao-Blackwellized particle filter carries one map per particle. Most of those maps are the same
+almost everywhere (the particles descend from few ancestors), so they are stored as fixed square
+tiles of ``T × T`` cells (``T`` a power of two) in one pool, and each particle has a table of tile
+ids::
+
+    tables : (N, TR, TC) int32     tile id of tile row tr, tile column tc of particle i; -1 = unknown
+    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32)
+    refcount : (P,) int32          how many table entries hold each tile (0 = free, recycled)
+
+Cell ``(row, col)`` of the table grid (:attr:`TiledMaps.grid`, a :class:`~pfslam.grid.GridSpec`: the
+one grid convention) lives in tile ``(row >> s, col >> s)`` at ``(row & (T-1), col & (T-1))``,
+``T = 2**s``. Resampling (:meth:`TiledMaps.resample`) copies table rows and recounts references: no
+cell moves. A write (:meth:`TiledMaps.write`) goes through the tile table: an unknown tile is
+allocated fresh, a tile held by more than one table is first copied (it "detaches"), a tile held by
+one table is written in place (copy-on-write, as IRIS LaMa's ``cow_ptr``; GMapping copies every
+touched patch instead). The map grows by re-embedding the tables in larger ones (whole tiles; the
+pool does not move), so a tile keeps its place in every table that holds it.
+
+Layers of a tile (what the RBPF's matcher and its output need):
+
+* ``hits`` — end points that fell in the cell (as :class:`pfslam.slam.HitCounts`);
+* ``misses`` — beams that crossed the cell (Bresenham between cell indices, the end cell excluded,
+  as :func:`pfslam.hitmiss.trace_misses`; every beam counts, so a cell crossed by two beams of one scan
+  counts two misses);
+* ``field`` — the likelihood field of the cells hit at least once: ``−½ (min(d, d_max) / σ)²``, ``d``
+  the exact Euclidean distance between cell centres to the nearest hit cell. It is kept up to date by
+  the write: when a cell is hit for the first time, the disc of radius ``d_max`` around it takes the
+  maximum of its value and the new point's (:func:`splat_offsets`). Unknown tiles read the floor
+  ``−½ (d_max / σ)²``. Reading it with bilinear interpolation between cell centres gives the same
+  numbers as :func:`pfslam.scanmatch.scan_log_likelihood` on the dense field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..grid import GridSpec
+
+F64 = NDArray[np.float64]
+F32 = NDArray[np.float32]
+I32 = NDArray[np.int32]
+I64 = NDArray[np.int64]
+U16 = NDArray[np.uint16]
+
+_U16_MAX = 65535
+
+
+def splat_offsets(resolution_m: float, sigma_m: float, max_dist_m: float) -> tuple[I64, I64, F32]:
+    """Cell offsets within ``max_dist_m`` of a cell centre and their field values ``−½ (d / σ)²``.
+
+    Returns
+    -------
+    dr, dc : (S,) ndarray of int64
+        Row and column offsets (the cell itself first), ``d = res·√(dr² + dc²) < max_dist_m``.
+    value : (S,) ndarray of float32
+
+    Examples
+    --------
+    >>> dr, dc, v = splat_offsets(1.0, 1.0, 1.5)
+    >>> len(dr), float(v[0]), sorted(set(v.tolist()))
+    (9, 0.0, [-1.0, -0.5, 0.0])
+    """
+    h = int(math.ceil(max_dist_m / resolution_m))
+    r, c = np.meshgrid(np.arange(-h, h + 1), np.arange(-h, h + 1), indexing="ij")
+    d = resolution_m * np.hypot(r, c).ravel()
+    keep = d < max_dist_m
+    order = np.argsort(d[keep], kind="stable")
+    dr, dc = r.ravel()[keep][order], c.ravel()[keep][order]
+    value = (-0.5 * (d[keep][order] / sigma_m) ** 2).astype(np.float32) + np.float32(0.0)
+    return dr.astype(np.int64), dc.astype(np.int64), value
+
+
+# --- kernels: allocation and copy-on-write ---------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _alloc(refcount, free, state):  # pragma: no cover - compiled
+    # state = [n_free, high]: pop a recycled tile, else take the next never-used slot
+    if state[0] > 0:
+        state[0] -= 1
+        t = free[state[0]]
+    else:
+        t = state[1]
+        state[1] += 1
+    refcount[t] = 1
+    return t
+
+
+@numba.njit(cache=True)
+def _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, floor):  # pragma: no cover
+    t = tables[i, tr, tc]
+    if t < 0:
+        t = _alloc(refcount, free, state)
+        field[t, :, :] = floor
+        hits[t, :, :] = 0
+        misses[t, :, :] = 0
+        tables[i, tr, tc] = t
+    elif refcount[t] > 1:  # shared: detach a private copy
+        n = _alloc(refcount, free, state)
+        field[n, :, :] = field[t, :, :]
+        hits[n, :, :] = hits[t, :, :]
+        misses[n, :, :] = misses[t, :, :]
+        refcount[t] -= 1
+        tables[i, tr, tc] = n
+        t = n
+    return t
+
+
+@numba.njit(cache=True)
+def _write(tables, field, hits, misses, refcount, free, state, floor, shift, origin_rc, end_r, end_c, hit_r, hit_c,
+           sp_dr, sp_dc, sp_val):  # pragma: no cover - compiled
+    n, n_tr, n_tc = tables.shape
+    mask = (1 << shift) - 1
+    rows = n_tr << shift
+    cols = n_tc << shift
+    for i in range(n):
+        r0 = origin_rc[i, 0]
+        c0 = origin_rc[i, 1]
+        ltr = -1
+        ltc = -1
+        lt = -1
+        for v in range(end_r.shape[1]):  # misses along each beam, its end cell excluded (Bresenham)
+            r1 = end_r[i, v]
+            c1 = end_c[i, v]
+            dr = abs(r1 - r0)
+            dc = abs(c1 - c0)
+            sr = 1 if r1 > r0 else -1
+            sc = 1 if c1 > c0 else -1
+            err = dc - dr
+            r = r0
+            c = c0
+            while r != r1 or c != c1:
+                if 0 <= r < rows and 0 <= c < cols:
+                    tr = r >> shift
+                    tc = c >> shift
+                    if tr != ltr or tc != ltc:
+                        lt = _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, floor)
+                        ltr = tr
+                        ltc = tc
+                    m = misses[lt, r & mask, c & mask]
+                    if m < 65535:
+                        misses[lt, r & mask, c & mask] = m + 1
+                e2 = 2 * err
+                if e2 > -dr:
+                    err -= dr
+                    c += sc
+                if e2 < dc:
+                    err += dc
+                    r += sr
+        for h in range(hit_r.shape[1]):
+            r = hit_r[i, h]
+            c = hit_c[i, h]
+            if not (0 <= r < rows and 0 <= c < cols):
+                continue
+            t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, refcount, free, state, floor)
+            hv = hits[t, r & mask, c & mask]
+            if hv < 65535:
+                hits[t, r & mask, c & mask] = hv + 1
+            if hv == 0:  # a new hit cell: the field takes the max with its disc
+                ltr = -1
+                ltc = -1
+                for s in range(sp_dr.shape[0]):
+                    rr = r + sp_dr[s]
+                    cc = c + sp_dc[s]
+                    if 0 <= rr < rows and 0 <= cc < cols:
+                        tr = rr >> shift
+                        tc = cc >> shift
+                        if tr != ltr or tc != ltc:
+                            lt = _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, floor)
+                            ltr = tr
+                            ltc = tc
+                        if field[lt, rr & mask, cc & mask] < sp_val[s]:
+                            field[lt, rr & mask, cc & mask] = sp_val[s]
+
+
+# --- kernels: the gather (scan likelihood and hill climb through the table) -------------------------
+
+
+@numba.njit(cache=True, inline="always")
+def _cell(tables, i, field, r, c, shift, mask, rows, cols, floor):  # pragma: no cover - compiled
+    if r < 0 or c < 0 or r >= rows or c >= cols:
+        return floor
+    t = tables[i, r >> shift, c >> shift]
+    if t < 0:
+        return floor
+    return np.float64(field[t, r & mask, c & mask])
+
+
+@numba.njit(cache=True)
+def _score(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift):  # pragma: no cover - compiled
+    mask = (1 << shift) - 1
+    rows = tables.shape[1] << shift
+    cols = tables.shape[2] << shift
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    total = 0.0
+    for j in range(bx.shape[0]):
+        wx = x + (c * bx[j] - s * by[j])
+        wy = y + (s * bx[j] + c * by[j])
+        fc = (wx - x0) * inv - 0.5
+        fr = (wy - y0) * inv - 0.5
+        c0 = math.floor(fc)
+        r0 = math.floor(fr)
+        ci = int(c0)
+        ri = int(r0)
+        ac = fc - c0
+        ar = fr - r0
+        f00 = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
+        f01 = _cell(tables, i, field, ri, ci + 1, shift, mask, rows, cols, floor)
+        f10 = _cell(tables, i, field, ri + 1, ci, shift, mask, rows, cols, floor)
+        f11 = _cell(tables, i, field, ri + 1, ci + 1, shift, mask, rows, cols, floor)
+        top = (1.0 - ac) * f00 + ac * f01
+        bot = (1.0 - ac) * f10 + ac * f11
+        total += (1.0 - ar) * top + ar * bot
+    return total
+
+
+@numba.njit(cache=True)
+def _score_particles(poses, owner, bx, by, tables, field, x0, y0, inv, floor, shift, out):  # pragma: no cover
+    for k in range(poses.shape[0]):
+        out[k] = _score(poses[k, 0], poses[k, 1], poses[k, 2], bx, by, tables, owner[k], field, x0, y0, inv, floor,
+                        shift)
+
+
+@numba.njit(cache=True)
+def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy_step, yaw_step, n_halvings,
+                     max_iters, out, ll):  # pragma: no cover - compiled
+    # GMapping's hill climb (as pfslam.scanmatch.refine_poses), particle i on its own map
+    for i in range(poses.shape[0]):
+        x = poses[i, 0]
+        y = poses[i, 1]
+        yaw = poses[i, 2]
+        best = _score(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift)
+        sxy = xy_step
+        syaw = yaw_step
+        halvings = 0
+        iters = 0
+        while iters < max_iters:
+            k_best = -1
+            s_best = best
+            for k in range(6):
+                dx = sxy if k == 0 else (-sxy if k == 1 else 0.0)
+                dy = sxy if k == 2 else (-sxy if k == 3 else 0.0)
+                da = syaw if k == 4 else (-syaw if k == 5 else 0.0)
+                s = _score(x + dx, y + dy, yaw + da, bx, by, tables, i, field, x0, y0, inv, floor, shift)
+                if s > s_best:
+                    s_best = s
+                    k_best = k
+            if k_best < 0:
+                if halvings >= n_halvings:
+                    break
+                halvings += 1
+                sxy = sxy * 0.5
+                syaw = syaw * 0.5
+                continue
+            iters += 1
+            if k_best == 0:
+                x = x + sxy
+            elif k_best == 1:
+                x = x - sxy
+            elif k_best == 2:
+                y = y + sxy
+            elif k_best == 3:
+                y = y - sxy
+            elif k_best == 4:
+                yaw = yaw + syaw
+            else:
+                yaw = yaw - syaw
+            best = s_best
+        out[i, 0] = x
+        out[i, 1] = y
+        out[i, 2] = yaw
+        ll[i] = best
+
+
+# --- the object --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TileStats:
+    """Memory and sharing of a :class:`TiledMaps` at one moment.
+
+    Attributes
+    ----------
+    tiles_live : int
+        Tiles held by at least one table.
+    tiles_shared : int
+        Tiles held by more than one table.
+    tiles_free : int
+        Recycled slots waiting for reuse (below the high-water mark).
+    tiles_high : int
+        Pool slots ever used (resident memory is about ``tiles_high · tile_bytes``).
+    tile_bytes : int
+        Bytes of one tile (all layers).
+    table_bytes : int
+        Bytes of all the tile tables.
+    bytes_per_particle : float
+        ``(tiles_live · tile_bytes + table_bytes) / N``.
+    entries_per_particle : float
+        Known tiles per particle (table entries other than -1), on average.
+    """
+
+    tiles_live: int
+    tiles_shared: int
+    tiles_free: int
+    tiles_high: int
+    tile_bytes: int
+    table_bytes: int
+    bytes_per_particle: float
+    entries_per_particle: float
+
+
+class TiledMaps:
+    """``n_maps`` hit / miss / likelihood-field maps on shared copy-on-write tiles (see the module docstring).
+
+    Parameters
+    ----------
+    n_maps : int
+        Number of maps (particles) ``N``.
+    resolution_m : float
+        Cell side.
+    tile_cells : int
+        Tile side ``T`` in cells, a power of two (e.g. 32: 1.6 m at 5 cm).
+    sigma_m, max_dist_m : float
+        The likelihood field: end-point standard deviation and the distance where it floors.
+    half_width_m : float
+        The first table covers at least ``±half_width_m`` around the origin (it grows as needed).
+    grow_m : float
+        Growth adds at least this much (whole tiles) on the side that needs it.
+
+    Examples
+    --------
+    >>> maps = TiledMaps(2, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=1.0)
+    >>> maps.write(np.zeros((2, 3)), [0.05, 0.05], [[0.35, 0.35]], [[0.35, 0.35]])  # one tile each
+    >>> st = maps.stats(); (st.tiles_live, st.tiles_shared)
+    (2, 0)
+    >>> maps.resample(np.array([1, 1])); maps.stats().tiles_shared
+    1
+    """
+
+    def __init__(self, n_maps: int, resolution_m: float = 0.05, tile_cells: int = 32, sigma_m: float = 0.05,
+                 max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0) -> None:
+        if n_maps < 1:
+            raise ValueError(f"TiledMaps: n_maps must be at least 1, got {n_maps}")
+        if tile_cells < 2 or tile_cells & (tile_cells - 1):
+            raise ValueError(f"TiledMaps: tile_cells must be a power of two >= 2, got {tile_cells}")
+        if not (resolution_m > 0 and sigma_m > 0 and max_dist_m > 0 and half_width_m > 0 and grow_m > 0):
+            raise ValueError("TiledMaps: resolution_m, sigma_m, max_dist_m, half_width_m and grow_m must be positive")
+        self.n = int(n_maps)
+        self.resolution_m = float(resolution_m)
+        self.tile_cells = int(tile_cells)
+        self.shift = int(tile_cells).bit_length() - 1
+        self.sigma_m = float(sigma_m)
+        self.max_dist_m = float(max_dist_m)
+        self.floor = -0.5 * (max_dist_m / sigma_m) ** 2
+        self.grow_tiles = max(1, int(math.ceil(grow_m / self.tile_m)))
+        self._sp_dr, self._sp_dc, self._sp_val = splat_offsets(resolution_m, sigma_m, max_dist_m)
+        self._splat_cells = int(math.ceil(max_dist_m / resolution_m))
+        k = max(1, int(math.ceil(half_width_m / self.tile_m)))
+        self.x0_m = -k * self.tile_m  # corner of table cell (0, 0)
+        self.y0_m = -k * self.tile_m
+        self.tables: I32 = np.full((self.n, 2 * k, 2 * k), -1, dtype=np.int32)
+        t = self.tile_cells
+        cap = 64
+        self.field: F32 = np.empty((cap, t, t), dtype=np.float32)
+        self.hits: U16 = np.empty((cap, t, t), dtype=np.uint16)
+        self.misses: U16 = np.empty((cap, t, t), dtype=np.uint16)
+        self.refcount: I32 = np.zeros(cap, dtype=np.int32)
+        self.free: I32 = np.zeros(cap, dtype=np.int32)
+        self._state = np.zeros(2, dtype=np.int64)  # [n_free, high]
+
+    # -- placement ------------------------------------------------------------------------------------
+
+    @property
+    def tile_m(self) -> float:
+        """Side of one tile in metres."""
+        return self.tile_cells * self.resolution_m
+
+    @property
+    def grid(self) -> GridSpec:
+        """The table grid: ``TR·T × TC·T`` cells whose corner cell ``(0, 0)`` starts at ``(x0_m, y0_m)``."""
+        _, tr, tc = self.tables.shape
+        return GridSpec(self.resolution_m, self.x0_m, self.y0_m, tr * self.tile_cells, tc * self.tile_cells)
+
+    def ensure_contains(self, xy_min_m: ArrayLike, xy_max_m: ArrayLike) -> bool:
+        """Grow the tables (whole tiles, at least ``grow_m`` on a side that needs it) to hold a box.
+
+        Returns whether they grew. Every map keeps its tiles; only the tables are re-embedded.
+        """
+        lo = np.asarray(xy_min_m, dtype=np.float64).reshape(2)
+        hi = np.asarray(xy_max_m, dtype=np.float64).reshape(2)
+        _, n_tr, n_tc = self.tables.shape
+        tm = self.tile_m
+        need_left = int(math.ceil((self.x0_m - lo[0]) / tm)) if lo[0] < self.x0_m else 0
+        need_down = int(math.ceil((self.y0_m - lo[1]) / tm)) if lo[1] < self.y0_m else 0
+        right_edge = self.x0_m + n_tc * tm
+        top_edge = self.y0_m + n_tr * tm
+        need_right = int(math.floor((hi[0] - right_edge) / tm)) + 1 if hi[0] >= right_edge else 0
+        need_up = int(math.floor((hi[1] - top_edge) / tm)) + 1 if hi[1] >= top_edge else 0
+        if not (need_left or need_down or need_right or need_up):
+            return False
+        g = self.grow_tiles
+        left, down = (max(need_left, g) if need_left else 0), (max(need_down, g) if need_down else 0)
+        right, up = (max(need_right, g) if need_right else 0), (max(need_up, g) if need_up else 0)
+        new = np.full((self.n, n_tr + down + up, n_tc + left + right), -1, dtype=np.int32)
+        new[:, down : down + n_tr, left : left + n_tc] = self.tables
+        self.tables = new
+        self.x0_m -= left * tm
+        self.y0_m -= down * tm
+        return True
+
+    def _reserve(self, extra: int) -> None:
+        """Make room in the pool for ``extra`` more tiles (capacity doubles; only used slots are copied)."""
+        n_free, high = int(self._state[0]), int(self._state[1])
+        cap = len(self.refcount)
+        if cap - high + n_free >= extra:
+            return
+        new_cap = max(2 * cap, high + extra + 64)
+        t = self.tile_cells
+        for name, dtype in (("field", np.float32), ("hits", np.uint16), ("misses", np.uint16)):
+            arr = np.empty((new_cap, t, t), dtype=dtype)
+            arr[:high] = getattr(self, name)[:high]
+            setattr(self, name, arr)
+        rc = np.zeros(new_cap, dtype=np.int32)
+        rc[:high] = self.refcount[:high]
+        fr = np.zeros(new_cap, dtype=np.int32)
+        fr[:n_free] = self.free[:n_free]
+        self.refcount, self.free = rc, fr
+
+    # -- write ----------------------------------------------------------------------------------------
+
+    def write(self, poses: ArrayLike, origin_body_m: ArrayLike, ends_body_m: ArrayLike, hits_body_m: ArrayLike) -> None:
+        """Write one scan into every map, map ``i`` at ``poses[i]``: misses along the beams, then the hits.
+
+        Parameters
+        ----------
+        poses : (N, 3) array_like of float
+            Body poses ``[x_m, y_m, yaw_rad]`` in the map frame, one per map.
+        origin_body_m : (2,) array_like of float
+            The lidar position in the body frame.
+        ends_body_m : (V, 2) array_like of float
+            Beam ends in the body frame: hits, and the clearing points of no-return beams.
+        hits_body_m : (H, 2) array_like of float
+            The end points that hit something, body frame.
+        """
+        p = np.asarray(poses, dtype=np.float64).reshape(self.n, 3)
+        o = np.asarray(origin_body_m, dtype=np.float64).reshape(1, 2)
+        ends = np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
+        hits = np.asarray(hits_body_m, dtype=np.float64).reshape(-1, 2)
+        c, s = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
+
+        def world(b: F64) -> F64:
+            return np.stack([p[:, 0:1] + c * b[:, 0] - s * b[:, 1], p[:, 1:2] + s * b[:, 0] + c * b[:, 1]], axis=-1)
+
+        w_o, w_e, w_h = world(o), world(ends), world(hits)  # (N, 1|V|H, 2)
+        allpts = np.concatenate([w_o, w_e, w_h], axis=1)
+        pad = (self._splat_cells + 1) * self.resolution_m
+        self.ensure_contains(allpts.reshape(-1, 2).min(axis=0) - pad, allpts.reshape(-1, 2).max(axis=0) + pad)
+        grid = self.grid
+        cells = grid.world_to_cell(allpts)  # (N, 1 + V + H, 2)
+        lo = (cells.min(axis=1) - self._splat_cells) >> self.shift
+        hi = (cells.max(axis=1) + self._splat_cells) >> self.shift
+        self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
+        v = len(ends)
+        _write(self.tables, self.field, self.hits, self.misses, self.refcount, self.free, self._state,
+               np.float32(self.floor), self.shift, np.ascontiguousarray(cells[:, 0, :]),
+               np.ascontiguousarray(cells[:, 1 : 1 + v, 0]), np.ascontiguousarray(cells[:, 1 : 1 + v, 1]),
+               np.ascontiguousarray(cells[:, 1 + v :, 0]), np.ascontiguousarray(cells[:, 1 + v :, 1]),
+               self._sp_dr, self._sp_dc, self._sp_val)  # fmt: skip
+
+    # -- resample -------------------------------------------------------------------------------------
+
+    def resample(self, idx: ArrayLike) -> None:
+        """Map ``j`` becomes a copy of map ``idx[j]``: tables copied, references recounted, no cell copied.
+
+        Tiles no table holds any more are recycled.
+        """
+        ix = np.asarray(idx, dtype=np.int64).reshape(-1)
+        if len(ix) != self.n or (len(ix) and (ix.min() < 0 or ix.max() >= self.n)):
+            raise ValueError(f"TiledMaps.resample: need {self.n} indices in [0, {self.n}), got {ix.tolist()}")
+        self.tables = self.tables[ix]
+        self._recount()
+
+    def _recount(self) -> None:
+        high = int(self._state[1])
+        t = self.tables[self.tables >= 0]
+        counts = np.bincount(t, minlength=high).astype(np.int32)
+        self.refcount[:high] = counts
+        free = np.flatnonzero(counts == 0).astype(np.int32)
+        self.free[: len(free)] = free[::-1]  # lowest ids popped first
+        self._state[0] = len(free)
+
+    # -- read -----------------------------------------------------------------------------------------
+
+    def _points(self, points_body_m: ArrayLike) -> tuple[F64, F64]:
+        pts = np.asarray(points_body_m, dtype=np.float64).reshape(-1, 2)
+        return np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+
+    def score(self, poses: ArrayLike, points_body_m: ArrayLike, owner: ArrayLike | None = None) -> F64:
+        """Scan log-likelihood (sum of the field, bilinear) of the points at each pose, on its map.
+
+        Parameters
+        ----------
+        poses : (M, 3) array_like of float
+            Poses ``[x_m, y_m, yaw_rad]``, map frame.
+        points_body_m : (B, 2) array_like of float
+            End points in the body frame.
+        owner : (M,) array_like of int, optional
+            The map each pose is read on; default ``0 … N-1`` (``M = N``, pose ``i`` on map ``i``).
+
+        Returns
+        -------
+        (M,) ndarray of float64
+        """
+        p = np.ascontiguousarray(np.asarray(poses, dtype=np.float64).reshape(-1, 3))
+        own = np.arange(self.n, dtype=np.int64) if owner is None else np.asarray(owner, dtype=np.int64).reshape(-1)
+        if len(own) != len(p) or (len(own) and (own.min() < 0 or own.max() >= self.n)):
+            raise ValueError("TiledMaps.score: owner must give one map in [0, N) per pose")
+        bx, by = self._points(points_body_m)
+        out = np.empty(len(p), dtype=np.float64)
+        _score_particles(p, np.ascontiguousarray(own), bx, by, self.tables, self.field, self.x0_m, self.y0_m,
+                         1.0 / self.resolution_m, self.floor, self.shift, out)
+        return out
+
+    def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
+              n_halvings: int = 4, max_iters: int = 40) -> tuple[F64, F64]:
+        """GMapping's hill climb of every pose ``(N, 3)`` on its own map (as :func:`pfslam.scanmatch.refine_poses`).
+
+        Returns
+        -------
+        poses : (N, 3) ndarray of float64
+        log_likelihood : (N,) ndarray of float64
+        """
+        p = np.ascontiguousarray(np.asarray(poses, dtype=np.float64).reshape(self.n, 3))
+        bx, by = self._points(points_body_m)
+        out = np.empty_like(p)
+        ll = np.empty(self.n, dtype=np.float64)
+        _climb_particles(p, bx, by, self.tables, self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m,
+                         self.floor, self.shift, float(xy_step_m), float(yaw_step_rad), int(n_halvings),
+                         int(max_iters), out, ll)
+        return out, ll
+
+    def dense(self, i: int, layer: str = "hits", crop: bool = True) -> tuple[NDArray[np.generic], GridSpec]:
+        """Map ``i``'s layer (``"hits"``, ``"misses"``, ``"field"``) as one dense grid, and its placement.
+
+        Unknown tiles read 0 (counts) or the floor (field). ``crop``: only the box of known tiles.
+        """
+        src = {"hits": self.hits, "misses": self.misses, "field": self.field}[layer]
+        tab = self.tables[i]
+        t = self.tile_cells
+        known = np.argwhere(tab >= 0)
+        if crop and len(known):
+            (r0, c0), (r1, c1) = known.min(axis=0), known.max(axis=0) + 1
+        else:
+            r0, c0, r1, c1 = 0, 0, tab.shape[0], tab.shape[1]
+        fill = self.floor if layer == "field" else 0
+        out = np.full(((r1 - r0) * t, (c1 - c0) * t), fill, dtype=src.dtype)
+        for tr, tc in known:
+            if r0 <= tr < r1 and c0 <= tc < c1:
+                out[(tr - r0) * t : (tr - r0 + 1) * t, (tc - c0) * t : (tc - c0 + 1) * t] = src[tab[tr, tc]]
+        spec = GridSpec(self.resolution_m, float(self.x0_m + c0 * self.tile_m), float(self.y0_m + r0 * self.tile_m),
+                        max(out.shape[0], 1), max(out.shape[1], 1))
+        return out, spec
+
+    def stats(self) -> TileStats:
+        """Tiles live, shared, free, the pool's high-water mark and the bytes per particle."""
+        n_free, high = int(self._state[0]), int(self._state[1])
+        rc = self.refcount[:high]
+        t = self.tile_cells
+        tile_bytes = t * t * (4 + 2 + 2)
+        live = int(np.count_nonzero(rc > 0))
+        table_bytes = int(self.tables.nbytes)
+        return TileStats(
+            tiles_live=live, tiles_shared=int(np.count_nonzero(rc > 1)), tiles_free=n_free, tiles_high=high,
+            tile_bytes=tile_bytes, table_bytes=table_bytes,
+            bytes_per_particle=(live * tile_bytes + table_bytes) / self.n,
+            entries_per_particle=float(np.count_nonzero(self.tables >= 0)) / self.n,
+        )  # fmt: skip

@@ -1,0 +1,572 @@
+"""A Rao-Blackwellized particle filter (GMapping's, Grisetti et al. 2007) on per-particle tiled maps.
+
+Each particle carries its own trajectory and its own map (:class:`pfslam.maps.TiledMaps`: tiles shared
+copy-on-write between particles that descend from one ancestor). One update, once the robot has moved
+``update_travel_m`` or turned ``update_turn_rad`` since the last (GMapping's ``linearUpdate`` /
+``angularUpdate``)::
+
+    predict   x'_i = x_i ⊕ u                       u: odometry since the last update (body frame)
+    propose   match the scan against map i from x'_i (own map, own start):
+              "optimum":  x_i ← hill-climb optimum from x'_i ⊕ e_i, e_i ~ N(0, Σ_u)   (GMapping)
+              "gaussian": sample x_i ~ N(μ_i, Σ_i) of the likelihood × motion prior around the optimum,
+                          log w_i += log η_i                               (Grisetti 2007, eqs. 9–12)
+    weight    "optimum": log w_i += log p(z | x_i, m_i)   (the sensor model below, at the optimum)
+    write     scan into map i at x_i (copy-on-write)
+    resample  when N_eff < resample_threshold · N (selective resampling), ancestry kept
+
+**Sensor model (no temperature).** An end point ``z_j`` placed at ``x`` has log-likelihood
+``ℓ_j = −½ (min(d_j, d_max) / σ)²`` (``d_j``: distance to the nearest cell hit in the particle's map;
+``σ`` the end-point standard deviation; past ``d_max`` a point is a random measurement, the floor).
+Independent points would give ``log p(z | x, m) = Σ_j ℓ_j``. Neighbouring end points are not
+independent: they fall on the same stretch of wall, read the same map cells and share the pose error,
+so their residuals move together. Model the residuals as fully correlated within a distance ``L``
+(``correlation_m``) and independent beyond: a block of ``n`` fully correlated Gaussians with common
+variance has the likelihood of one of them, so the scan's log-likelihood is the sum over one point per
+``L × L`` box of the body frame (:func:`decorrelated_points`). Equivalently, each of the ``H`` points
+weighs ``H_eff / H`` (an explicit beam-correlation factor, ``H_eff`` the number of boxes): a scan of 180
+beams on a 10 m wall at ``L = 0.3`` m counts as about 33 measurements, not 180. ``σ`` and ``L`` are
+physical quantities (metres), the same for every log, with nothing fitted to make ``N_eff`` behave.
+
+The matcher uses the same ``σ`` and ``d_max`` (the field stored in the tiles) on points thinned to one
+per ``match_spacing_m`` box, so that its cost does not depend on the laser's angular resolution.
+
+**Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
+through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
+
+:func:`run_log` is a thin driver over a :class:`~pfslam.logs.log.ScanLog` (the scan classification of
+:mod:`pfslam.slam`) that returns the pose at every scan for scoring (:mod:`pfslam.benchmark`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .geometry import se2_compose, se2_relative
+from .likelihood import normalise_log_weights, weights_from_log
+from .logs.log import ScanLog
+from .maps.tiles import TiledMaps, TileStats
+from .resample import RESAMPLERS
+
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not (v > 0 and math.isfinite(v)):
+            raise ValueError(f"{type(obj).__name__}.{name} must be positive and finite, got {v}")
+
+
+def _non_negative(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not (v >= 0 and math.isfinite(v)):
+            raise ValueError(f"{type(obj).__name__}.{name} must be non-negative and finite, got {v}")
+
+
+@dataclass(frozen=True)
+class SensorModelConfig:
+    """The end-point sensor model (module docstring), shared by the matcher and the weights.
+
+    Attributes
+    ----------
+    sigma_m : float
+        End-point standard deviation around the nearest hit cell (metres).
+    max_dist_m : float
+        Distance beyond which an end point is a random measurement: its log-likelihood floors at
+        ``−½ (max_dist_m / sigma_m)²``.
+    max_range_m : float
+        Hits at or beyond this range are no returns (for the matcher and the map).
+    correlation_m : float
+        End points closer than this are one measurement in the weights (:func:`decorrelated_points`).
+    match_spacing_m : float
+        The matcher uses one end point per box of this side (0: every end point).
+    """
+
+    sigma_m: float = 0.05
+    max_dist_m: float = 0.3
+    max_range_m: float = 15.0
+    correlation_m: float = 0.3
+    match_spacing_m: float = 0.1
+
+    def __post_init__(self) -> None:
+        _positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
+        _non_negative(self, "match_spacing_m")
+
+
+@dataclass(frozen=True)
+class ProposalConfig:
+    """The improved proposal: motion noise, the scan matcher, and how the new pose is drawn.
+
+    Attributes
+    ----------
+    mode : {"optimum", "gaussian"}
+        ``"optimum"``: each particle starts from its noisy prediction and takes the hill-climb optimum
+        on its own map, weighted by the sensor model there (GMapping). ``"gaussian"``: start from the
+        noiseless prediction, climb, then draw from the Gaussian fitted to likelihood × motion prior
+        on a 3 × 3 × 3 grid of poses around the optimum (steps ``gaussian_xy_m``, ``gaussian_yaw_rad``),
+        weighted by its normaliser ``η`` (Grisetti 2007, eqs. 9–12).
+    noise_xy_m, noise_yaw_rad : float
+        Constant part of the motion noise standard deviation per update (body frame).
+    noise_per_motion : float
+        Its part proportional to the motion since the last update (metres per metre, radians per radian).
+    search_xy_m, search_yaw_rad, search_xy_step_m, search_yaw_step_rad : float
+        An exhaustive window around the heaviest particle's start on its own map; every particle is
+        then shifted by the correction it finds before climbing (0 half-widths: no window).
+    climb_xy_step_m, climb_yaw_step_rad : float
+        First steps of the hill climb (:func:`pfslam.scanmatch.refine_poses`).
+    climb_halvings, climb_max_iters : int
+    gaussian_xy_m, gaussian_yaw_rad : float
+        The sampling grid of ``mode="gaussian"``.
+    """
+
+    mode: str = "optimum"
+    noise_xy_m: float = 0.02
+    noise_yaw_rad: float = 0.01
+    noise_per_motion: float = 0.1
+    search_xy_m: float = 0.3
+    search_yaw_rad: float = 0.1
+    search_xy_step_m: float = 0.1
+    search_yaw_step_rad: float = 0.025
+    climb_xy_step_m: float = 0.05
+    climb_yaw_step_rad: float = 0.02
+    climb_halvings: int = 4
+    climb_max_iters: int = 40
+    gaussian_xy_m: float = 0.02
+    gaussian_yaw_rad: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("optimum", "gaussian"):
+            raise ValueError(f"ProposalConfig.mode must be 'optimum' or 'gaussian', got {self.mode!r}")
+        _non_negative(self, "noise_xy_m", "noise_yaw_rad", "noise_per_motion", "search_xy_m", "search_yaw_rad",
+                      "climb_halvings", "climb_max_iters")
+        _positive(self, "search_xy_step_m", "search_yaw_step_rad", "climb_xy_step_m", "climb_yaw_step_rad",
+                  "gaussian_xy_m", "gaussian_yaw_rad")
+
+    @property
+    def search_offsets(self) -> F64 | None:
+        """``(M, 3)`` offsets of the window, nearest first (``None``: no window)."""
+        nx = int(round(self.search_xy_m / self.search_xy_step_m)) if self.search_xy_m > 0 else 0
+        na = int(round(self.search_yaw_rad / self.search_yaw_step_rad)) if self.search_yaw_rad > 0 else 0
+        if not (nx or na):
+            return None
+        k = np.arange(-nx, nx + 1) * self.search_xy_step_m
+        a = np.arange(-na, na + 1) * self.search_yaw_step_rad
+        g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+        out: F64 = g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
+        return out
+
+
+@dataclass(frozen=True)
+class RbpfConfig:
+    """The RBPF: particles, gating, resampling, maps, and its two components.
+
+    Attributes
+    ----------
+    particles : int
+    update_travel_m, update_turn_rad : float
+        An update once the motion since the last reaches either (GMapping's linear/angularUpdate).
+    resample_threshold : float
+        Resample when ``N_eff < resample_threshold · N``.
+    resampler : {"systematic", "stratified", "multinomial"}
+    resolution_m : float
+        Map cell side.
+    tile_cells : int
+        Tile side in cells (a power of two).
+    map_half_width_m : float
+        The first tile table covers ``±map_half_width_m``; it grows by whole tiles.
+    no_return_clear_m : float
+        :func:`run_log`: how far a no-return beam clears free space.
+    ground_height_m : float
+        :func:`run_log`: end points lower than this above the ground are dropped (THOR).
+    sensor : SensorModelConfig
+    proposal : ProposalConfig
+    """
+
+    particles: int = 30
+    update_travel_m: float = 0.2
+    update_turn_rad: float = 0.1
+    resample_threshold: float = 0.5
+    resampler: str = "systematic"
+    resolution_m: float = 0.05
+    tile_cells: int = 32
+    map_half_width_m: float = 20.0
+    no_return_clear_m: float = 4.0
+    ground_height_m: float = 0.1
+    sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
+    proposal: ProposalConfig = field(default_factory=ProposalConfig)
+
+    def __post_init__(self) -> None:
+        if self.particles < 1:
+            raise ValueError(f"RbpfConfig.particles must be at least 1, got {self.particles}")
+        _non_negative(self, "update_travel_m", "update_turn_rad", "no_return_clear_m")
+        _positive(self, "resolution_m", "map_half_width_m")
+        if not (0.0 <= self.resample_threshold <= 1.0):
+            raise ValueError(f"RbpfConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}")
+        if self.resampler not in RESAMPLERS:
+            raise ValueError(f"RbpfConfig.resampler must be one of {sorted(RESAMPLERS)}, got {self.resampler!r}")
+        if self.tile_cells < 2 or self.tile_cells & (self.tile_cells - 1):
+            raise ValueError(f"RbpfConfig.tile_cells must be a power of two >= 2, got {self.tile_cells}")
+
+
+def decorrelated_points(points_body_m: ArrayLike, spacing_m: float) -> F64:
+    """One end point per ``spacing_m × spacing_m`` box of the body frame: the first in beam order.
+
+    Parameters
+    ----------
+    points_body_m : (H, 2) array_like of float
+    spacing_m : float
+        Box side; 0 keeps every point.
+
+    Returns
+    -------
+    (H', 2) ndarray of float64, in beam order
+
+    Examples
+    --------
+    >>> decorrelated_points([[0.01, 0.0], [0.02, 0.0], [0.5, 0.0]], 0.3).tolist()
+    [[0.01, 0.0], [0.5, 0.0]]
+    """
+    p = np.asarray(points_body_m, dtype=np.float64).reshape(-1, 2)
+    if spacing_m <= 0 or len(p) == 0:
+        return p.copy()
+    key = np.floor(p / spacing_m).astype(np.int64)
+    _, first = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_index=True)
+    out: F64 = p[np.sort(first)]
+    return out
+
+
+@dataclass(frozen=True)
+class RbpfStep:
+    """What one :meth:`Rbpf.update` did.
+
+    Attributes
+    ----------
+    updated : bool
+        Whether the scan was used (the first scan, or the motion gate opened).
+    pose : (3,) ndarray of float64
+        The estimate after the scan (the heaviest particle, odometry since its last update included).
+    neff : float or None
+        ``N_eff`` after weighting (before any resampling); ``None`` without an update.
+    resampled : bool
+    """
+
+    updated: bool
+    pose: F64
+    neff: float | None = None
+    resampled: bool = False
+
+
+class Rbpf:
+    """The stateful filter: particles, log-weights, per-particle maps and their ancestry.
+
+    Parameters
+    ----------
+    config : RbpfConfig
+    rng : numpy.random.Generator
+
+    Examples
+    --------
+    >>> f = Rbpf(RbpfConfig(particles=3), np.random.default_rng(0))
+    >>> wall = np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)]
+    >>> f.update(wall, np.zeros(2), np.zeros(3)).updated
+    True
+    >>> f.update(wall, np.zeros(2), np.array([0.05, 0.0, 0.0])).updated   # below the gate
+    False
+    >>> f.pose().round(2).tolist()
+    [0.05, 0.0, 0.0]
+    """
+
+    def __init__(self, config: RbpfConfig, rng: np.random.Generator) -> None:
+        self.config = config
+        self.rng = rng
+        n = config.particles
+        s = config.sensor
+        self.maps = TiledMaps(n, config.resolution_m, config.tile_cells, s.sigma_m, s.max_dist_m,
+                              half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m)
+        self.poses: F64 = np.zeros((n, 3))  # at the last update
+        self.log_w: F64 = np.full(n, -math.log(n))
+        self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame
+        self.best = 0
+        self._resample = RESAMPLERS[config.resampler]
+        self._offsets = config.proposal.search_offsets
+        self._hist_pose: list[F64] = []
+        self._hist_parent: list[I64] = []
+        self.neff: list[float] = []
+        self.resampled: list[bool] = []
+        self.timings: dict[str, float] = dict(match_s=0.0, weight_s=0.0, write_s=0.0, resample_s=0.0)
+
+    @property
+    def n_updates(self) -> int:
+        """Updates so far (the first scan's included)."""
+        return len(self._hist_pose)
+
+    def pose(self) -> F64:
+        """The estimate ``(3,)``: the heaviest particle composed with the odometry since its last update."""
+        out: F64 = se2_compose(self.poses[self.best], self.moved)
+        return out
+
+    def map(self, layer: str = "hits") -> tuple[NDArray[np.generic], object]:
+        """The heaviest particle's map layer (``"hits"``, ``"misses"``, ``"field"``) and its ``GridSpec``."""
+        return self.maps.dense(self.best, layer)
+
+    def stats(self) -> TileStats:
+        """Tile statistics of the maps (:meth:`pfslam.maps.TiledMaps.stats`)."""
+        return self.maps.stats()
+
+    def best_path(self) -> F64:
+        """``(U, 3)`` pose at every update of the heaviest particle's line of ancestors."""
+        u = self.n_updates
+        out = np.zeros((u, 3))
+        b = self.best
+        for k in range(u - 1, -1, -1):
+            j = int(self._hist_parent[k][b])
+            out[k] = self._hist_pose[k][j]
+            b = j
+        return out
+
+    def update(self, points_body_m: ArrayLike, origin_body_m: ArrayLike, odom_increment_body: ArrayLike,
+               ends_body_m: ArrayLike | None = None) -> RbpfStep:
+        """Take one scan and the odometry increment that led to it.
+
+        Parameters
+        ----------
+        points_body_m : (H, 2) array_like of float
+            End points of the beams that hit something (below ``sensor.max_range_m``), body frame.
+        origin_body_m : (2,) array_like of float
+            Lidar position in the body frame.
+        odom_increment_body : (3,) array_like of float
+            Odometry ``[dx_m, dy_m, dyaw_rad]`` since the previous scan, in the previous body frame.
+        ends_body_m : (V, 2) array_like of float, optional
+            Every beam end that clears free space (hits and no-return clearing points); default the hits.
+
+        Returns
+        -------
+        RbpfStep
+        """
+        cfg = self.config
+        pts = np.asarray(points_body_m, dtype=np.float64).reshape(-1, 2)
+        ends = pts if ends_body_m is None else np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
+        origin = np.asarray(origin_body_m, dtype=np.float64).reshape(2)
+        self.moved = se2_compose(self.moved, np.asarray(odom_increment_body, dtype=np.float64).reshape(3))
+        if self.n_updates == 0:  # the first scan makes the first map, at [0, 0, 0], shared by all
+            self.poses = se2_compose(self.poses, self.moved)
+            self.moved = np.zeros(3)
+            self.maps.write(self.poses, origin, ends, pts)
+            self.maps.resample(np.zeros(cfg.particles, dtype=np.int64))
+            self._record(self.poses.copy(), np.arange(cfg.particles), None, False)
+            return RbpfStep(True, self.pose())
+        dist = math.hypot(self.moved[0], self.moved[1])
+        turn = abs(float(self.moved[2]))
+        if not (dist >= cfg.update_travel_m or turn >= cfg.update_turn_rad) or len(pts) == 0:
+            return RbpfStep(False, self.pose())
+        t0 = time.perf_counter()
+        new, lw = self._propose(pts, dist, turn)
+        t1 = time.perf_counter()
+        self.log_w = normalise_log_weights(self.log_w + lw)
+        w = weights_from_log(self.log_w)
+        neff = float(1.0 / np.dot(w, w))
+        best = int(np.argmax(self.log_w))
+        t2 = time.perf_counter()
+        self.maps.write(new, origin, ends, pts)
+        t3 = time.perf_counter()
+        resampled = neff < cfg.resample_threshold * cfg.particles
+        parent = np.arange(cfg.particles)
+        self.poses = new
+        if resampled:
+            parent = self._resample(w, self.rng)
+            hit = np.flatnonzero(parent == best)
+            if len(hit):  # a copy of the heaviest first: the estimate stays on its line
+                parent[hit[0]], parent[0] = parent[0], parent[hit[0]]
+            self.poses = new[parent]
+            self.maps.resample(parent)
+            self.log_w = np.full(cfg.particles, -math.log(cfg.particles))
+            best = 0
+        self.best = best
+        self.moved = np.zeros(3)
+        self._record(new, parent, neff, resampled)
+        t4 = time.perf_counter()
+        tm = self.timings
+        tm["match_s"] += t1 - t0
+        tm["weight_s"] += t2 - t1
+        tm["write_s"] += t3 - t2
+        tm["resample_s"] += t4 - t3
+        return RbpfStep(True, self.pose(), neff, resampled)
+
+    def _record(self, poses: F64, parent: I64, neff: float | None, resampled: bool) -> None:
+        self._hist_pose.append(poses)
+        self._hist_parent.append(np.asarray(parent, dtype=np.int64))
+        if neff is not None:
+            self.neff.append(neff)
+            self.resampled.append(resampled)
+
+    def _propose(self, pts: F64, dist: float, turn: float) -> tuple[F64, F64]:
+        """New poses ``(N, 3)`` and their log-weight increments ``(N,)`` (see :class:`ProposalConfig`)."""
+        pc, sc = self.config.proposal, self.config.sensor
+        n = self.config.particles
+        pred = se2_compose(self.poses, self.moved)
+        sig = np.array([pc.noise_xy_m, pc.noise_xy_m, pc.noise_yaw_rad]) + pc.noise_per_motion * np.array([dist, dist, turn])
+        match_pts = decorrelated_points(pts, sc.match_spacing_m)
+        weight_pts = decorrelated_points(pts, sc.correlation_m)
+        start = pred
+        if pc.mode == "optimum" and n > 1:
+            start = se2_compose(pred, self.rng.normal(0.0, 1.0, size=(n, 3)) * sig)
+        if self._offsets is not None:
+            b = self.best
+            s = self.maps.score(start[b] + self._offsets, match_pts, owner=np.full(len(self._offsets), b))
+            start = start + self._offsets[int(np.argmax(s))]
+        opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
+                                 pc.climb_max_iters)
+        if pc.mode == "optimum":
+            lw: F64 = self.maps.score(opt, weight_pts)
+            return opt, lw
+        return self._sample_gaussian(opt, pred, sig, weight_pts)
+
+    def _sample_gaussian(self, opt: F64, pred: F64, sig: F64, weight_pts: F64) -> tuple[F64, F64]:
+        """Grisetti 2007 eqs. 9–12 on a 3 × 3 × 3 grid around each optimum: ``(drawn poses, log η)``."""
+        pc = self.config.proposal
+        n = len(opt)
+        g = np.stack(np.meshgrid([-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], indexing="ij"), -1).reshape(-1, 3)
+        g = g * np.array([pc.gaussian_xy_m, pc.gaussian_xy_m, pc.gaussian_yaw_rad])
+        cand = opt[:, None, :] + g[None]  # (N, K, 3)
+        k = len(g)
+        ll = self.maps.score(cand.reshape(-1, 3), weight_pts, owner=np.repeat(np.arange(n), k)).reshape(n, k)
+        e = se2_relative(pred[:, None, :], cand)  # motion prior: the body-frame error from the prediction
+        prior = -0.5 * np.sum((e / np.maximum(sig, 1e-9)) ** 2, axis=-1)
+        lt = ll + prior
+        m = lt.max(axis=1, keepdims=True)
+        tau = np.exp(lt - m)
+        eta = tau.sum(axis=1)
+        wk = tau / eta[:, None]
+        mu = np.einsum("nk,nkd->nd", wk, cand)
+        d = cand - mu[:, None, :]
+        cov = np.einsum("nk,nkd,nke->nde", wk, d, d) + np.diag(np.array([1e-8, 1e-8, 1e-10]))
+        out = mu.copy()
+        z = self.rng.normal(size=(n, 3))
+        for i in range(n):
+            try:
+                out[i] = mu[i] + np.linalg.cholesky(cov[i]) @ z[i]
+            except np.linalg.LinAlgError:
+                out[i] = opt[i]
+        log_eta: F64 = np.log(eta) + m[:, 0]
+        return out, log_eta
+
+
+# --- the driver ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class RbpfResult:
+    """What :func:`run_log` returns.
+
+    Attributes
+    ----------
+    pose : (K, 3) ndarray of float64
+        The heaviest final particle's path at every scan (its update poses composed with the odometry since).
+    stamps_s : (K,) ndarray of float64
+    update_scans : (U,) ndarray of int64
+        Scan of each update after the first scan's.
+    neff : (U,) ndarray of float64
+    resampled : (U,) ndarray of bool
+    timings : dict
+        Seconds: ``wall_s``, ``scan_s`` (classification), ``match_s``, ``weight_s``, ``write_s``, ``resample_s``.
+    stats : TileStats
+        At the end.
+    max_tiles_live : int
+        Most live tiles at any update.
+    odom_time_offset_s : float
+    """
+
+    pose: F64
+    stamps_s: F64
+    update_scans: I64
+    neff: F64
+    resampled: NDArray[np.bool_]
+    timings: dict[str, float]
+    stats: TileStats
+    max_tiles_live: int
+    odom_time_offset_s: float = 0.0
+    filter: Rbpf | None = None
+
+
+def run_log(log: ScanLog, config: RbpfConfig | None = None, seed: int | None = 0,
+            odom_time_offset_s: float | str | None = None, offset_scans: int = 600, progress: bool = False) -> RbpfResult:
+    """Run the RBPF over a log: classify each scan (as :func:`pfslam.slam.run`), feed :meth:`Rbpf.update`.
+
+    Parameters
+    ----------
+    log : ScanLog
+    config : RbpfConfig, optional
+    seed : int or None
+        ``None``: nondeterministic; every integer (0 included) is deterministic.
+    odom_time_offset_s : float or "auto" or None
+        Read the odometry at each stamp plus this offset (:func:`pfslam.timeoffset.shift_odometry`);
+        ``"auto"``: estimated first from a run on the first ``offset_scans`` scans
+        (:func:`pfslam.timeoffset.estimate_time_offset`, −0.3 … 0.3 s by 0.01 s).
+    """
+    from dataclasses import replace
+
+    from .slam import _classify, _sensor_frames
+    from .timeoffset import estimate_time_offset, shift_odometry
+
+    cfg = RbpfConfig() if config is None else config
+    offset = 0.0
+    if odom_time_offset_s == "auto":
+        prefix = log.slice(0, min(len(log), offset_scans))
+        first = run_log(prefix, cfg, seed)
+        scans = np.r_[0, first.update_scans]
+        if len(scans) >= 10:
+            cands = np.round(np.arange(-30, 31) * 0.01, 2)
+            offset, _ = estimate_time_offset(prefix.stamps_s, prefix.odom_pose, scans, first.pose[scans, 2], cands)
+    elif odom_time_offset_s is not None:
+        offset = float(odom_time_offset_s)
+    if offset != 0.0:
+        log = replace(log, odom_pose=shift_odometry(log.stamps_s, log.odom_pose, offset))
+    t_start = time.perf_counter()
+    f = Rbpf(cfg, np.random.default_rng(seed))
+    k_scans = len(log)
+    inc = log.odom_increment_body()
+    cos_a, sin_a = np.cos(log.angles_rad), np.sin(log.angles_rad)
+    frame_d, frame_t = _sensor_frames(log)
+    rmax = min(log.range_max_m, cfg.sensor.max_range_m)
+    com = log.robot.com_height_m
+    scan_update = np.zeros(k_scans, dtype=np.int64)
+    scan_offset = np.zeros((k_scans, 3))
+    u_scans: list[int] = []
+    max_live = 0
+    t_scan = 0.0
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=k_scans, unit="scan", desc=log.name)
+    for k in range(k_scans):
+        t0 = time.perf_counter()
+        sp = _classify(log.ranges_m[k], cos_a, sin_a, frame_d[k], frame_t[k], com, log.range_min_m, rmax,
+                       cfg.ground_height_m, cfg.no_return_clear_m)
+        t_scan += time.perf_counter() - t0
+        step = f.update(sp.hits_xy_m, sp.origin_xy_m, inc[k] if k else np.zeros(3), sp.vertices_xy_m)
+        if step.updated and k:
+            u_scans.append(k)
+            if len(u_scans) % 50 == 0:
+                max_live = max(max_live, f.stats().tiles_live)
+        scan_update[k] = f.n_updates - 1
+        scan_offset[k] = f.moved
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    path = f.best_path()
+    pose = se2_compose(path[scan_update], scan_offset)
+    st = f.stats()
+    timings = dict(f.timings, scan_s=t_scan, wall_s=time.perf_counter() - t_start)
+    return RbpfResult(pose=pose, stamps_s=np.asarray(log.stamps_s, dtype=np.float64).copy(),
+                      update_scans=np.array(u_scans, dtype=np.int64), neff=np.array(f.neff),
+                      resampled=np.array(f.resampled, dtype=bool), timings=timings, stats=st,
+                      max_tiles_live=max(max_live, st.tiles_live), odom_time_offset_s=offset, filter=f)

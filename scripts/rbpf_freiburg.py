@@ -1,0 +1,73 @@
+"""Score the RBPF (pfslam.rbpf) on the Freiburg logs: one JSON line per log and seed.
+
+    PFSLAM_DATA_DIR=../shared/data NUMBA_NUM_THREADS=1 python scripts/rbpf_freiburg.py \
+        --logs intel fr079 mit-csail --seeds 0 1 2 --particles 30 [--max-scans N] [--set sensor.sigma_m=0.1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import sys
+import time
+from dataclasses import replace
+
+from pfslam.benchmark import FREIBURG_LOGS, _freiburg_paths, load_log
+from pfslam.metrics import read_relations, relation_errors
+from pfslam.rbpf import RbpfConfig, run_log
+
+
+def configured(changes: list[str], particles: int) -> RbpfConfig:
+    cfg = RbpfConfig(particles=particles)
+    for item in changes:
+        key, value = item.split("=", 1)
+        parts = key.split(".")
+        v: object = value if not value.replace(".", "", 1).replace("-", "", 1).replace("e", "", 1).isdigit() else (
+            float(value) if any(ch in value for ch in ".e") else int(value))
+        if len(parts) == 1:
+            cfg = replace(cfg, **{parts[0]: v})
+        else:
+            sub = getattr(cfg, parts[0])
+            cfg = replace(cfg, **{parts[0]: replace(sub, **{parts[1]: v})})
+    return cfg
+
+
+def main() -> int:
+    p = argparse.ArgumentParser()
+    p.add_argument("--logs", nargs="+", default=list(FREIBURG_LOGS), choices=list(FREIBURG_LOGS))
+    p.add_argument("--seeds", nargs="+", type=int, default=[0])
+    p.add_argument("--particles", type=int, default=30)
+    p.add_argument("--max-scans", type=int, default=None)
+    p.add_argument("--offset", default="auto", help="odometry time offset: 'auto', a number, or 'none'")
+    p.add_argument("--set", nargs="*", default=[], help="config changes, e.g. sensor.sigma_m=0.1")
+    a = p.parse_args()
+    cfg = configured(a.set, a.particles)
+    offset: float | str | None = None if a.offset == "none" else (a.offset if a.offset == "auto" else float(a.offset))
+    for name in a.logs:
+        log_path, rel_path = _freiburg_paths(name, None)
+        log = load_log(log_path)
+        if a.max_scans is not None:
+            log = log.slice(0, a.max_scans)
+        for seed in a.seeds:
+            t0 = time.perf_counter()
+            res = run_log(log, cfg, seed=seed, odom_time_offset_s=offset)
+            wall = time.perf_counter() - t0
+            err = relation_errors(log.stamps_s, res.pose, read_relations(rel_path)).summary()
+            row = {"log": name, "seed": seed, "particles": a.particles, "set": a.set, "scans": len(log),
+                   "trans_mean_m": round(float(err["relations_trans_mean_m"]), 4),
+                   "rot_mean_deg": round(float(err["relations_rot_mean_deg"]), 3),
+                   "relations_used": err["relations_used"], "wall_s": round(wall, 1),
+                   "realtime": round(log.duration_s / wall, 1), "offset_s": res.odom_time_offset_s,
+                   "updates": len(res.update_scans), "resampled": int(res.resampled.sum()),
+                   "neff_median": round(float(sum(sorted(res.neff)[len(res.neff) // 2: len(res.neff) // 2 + 1])), 2),
+                   "timings": {k: round(v, 1) for k, v in res.timings.items()},
+                   "tiles_live": res.stats.tiles_live, "tiles_shared": res.stats.tiles_shared,
+                   "max_tiles_live": res.max_tiles_live, "mb_per_particle": round(res.stats.bytes_per_particle / 2**20, 2),
+                   "maxrss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)}
+            print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
