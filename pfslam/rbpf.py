@@ -185,6 +185,9 @@ class RbpfConfig:
         :func:`run_log`: how far a no-return beam clears free space.
     ground_height_m : float
         :func:`run_log`: end points lower than this above the ground are dropped (THOR).
+    trace_misses : bool
+        Trace every beam into the maps' miss counts (free space). The matcher and the weights read only
+        the hits' field, so this only serves the output map; off, a write costs about half.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -199,6 +202,7 @@ class RbpfConfig:
     map_half_width_m: float = 20.0
     no_return_clear_m: float = 4.0
     ground_height_m: float = 0.1
+    trace_misses: bool = False
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -353,12 +357,14 @@ class Rbpf:
         cfg = self.config
         pts = np.asarray(points_body_m, dtype=np.float64).reshape(-1, 2)
         ends = pts if ends_body_m is None else np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
+        if not cfg.trace_misses:
+            ends = ends[:0]
         origin = np.asarray(origin_body_m, dtype=np.float64).reshape(2)
         self.moved = se2_compose(self.moved, np.asarray(odom_increment_body, dtype=np.float64).reshape(3))
         if self.n_updates == 0:  # the first scan makes the first map, at [0, 0, 0], shared by all
             self.poses = se2_compose(self.poses, self.moved)
             self.moved = np.zeros(3)
-            self.maps.write(self.poses, origin, ends, pts)
+            self.maps.write(self.poses[:1], origin, ends, pts, owner=[0])
             self.maps.resample(np.zeros(cfg.particles, dtype=np.int64))
             self._record(self.poses.copy(), np.arange(cfg.particles), None, False)
             return RbpfStep(True, self.pose())

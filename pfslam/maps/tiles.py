@@ -114,21 +114,22 @@ def _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, flo
 
 
 @numba.njit(cache=True)
-def _write(tables, field, hits, misses, refcount, free, state, floor, shift, origin_rc, end_r, end_c, hit_r, hit_c,
-           sp_dr, sp_dc, sp_val):  # pragma: no cover - compiled
-    n, n_tr, n_tc = tables.shape
+def _write(tables, field, hits, misses, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
+           hit_c, sp_dr, sp_dc, sp_val):  # pragma: no cover - compiled
+    _, n_tr, n_tc = tables.shape
     mask = (1 << shift) - 1
     rows = n_tr << shift
     cols = n_tc << shift
-    for i in range(n):
-        r0 = origin_rc[i, 0]
-        c0 = origin_rc[i, 1]
+    for k in range(owner.shape[0]):
+        i = owner[k]
+        r0 = origin_rc[k, 0]
+        c0 = origin_rc[k, 1]
         ltr = -1
         ltc = -1
         lt = -1
         for v in range(end_r.shape[1]):  # misses along each beam, its end cell excluded (Bresenham)
-            r1 = end_r[i, v]
-            c1 = end_c[i, v]
+            r1 = end_r[k, v]
+            c1 = end_c[k, v]
             dr = abs(r1 - r0)
             dc = abs(c1 - c0)
             sr = 1 if r1 > r0 else -1
@@ -155,8 +156,8 @@ def _write(tables, field, hits, misses, refcount, free, state, floor, shift, ori
                     err += dc
                     r += sr
         for h in range(hit_r.shape[1]):
-            r = hit_r[i, h]
-            c = hit_c[i, h]
+            r = hit_r[k, h]
+            c = hit_c[k, h]
             if not (0 <= r < rows and 0 <= c < cols):
                 continue
             t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, refcount, free, state, floor)
@@ -436,21 +437,27 @@ class TiledMaps:
 
     # -- write ----------------------------------------------------------------------------------------
 
-    def write(self, poses: ArrayLike, origin_body_m: ArrayLike, ends_body_m: ArrayLike, hits_body_m: ArrayLike) -> None:
+    def write(self, poses: ArrayLike, origin_body_m: ArrayLike, ends_body_m: ArrayLike, hits_body_m: ArrayLike,
+              owner: ArrayLike | None = None) -> None:
         """Write one scan into every map, map ``i`` at ``poses[i]``: misses along the beams, then the hits.
 
         Parameters
         ----------
-        poses : (N, 3) array_like of float
-            Body poses ``[x_m, y_m, yaw_rad]`` in the map frame, one per map.
+        poses : (M, 3) array_like of float
+            Body poses ``[x_m, y_m, yaw_rad]`` in the map frame, one per map written.
         origin_body_m : (2,) array_like of float
             The lidar position in the body frame.
         ends_body_m : (V, 2) array_like of float
             Beam ends in the body frame: hits, and the clearing points of no-return beams.
         hits_body_m : (H, 2) array_like of float
             The end points that hit something, body frame.
+        owner : (M,) array_like of int, optional
+            The maps written (distinct), pose ``k`` into map ``owner[k]``; default every map (``M = N``).
         """
-        p = np.asarray(poses, dtype=np.float64).reshape(self.n, 3)
+        own = np.arange(self.n, dtype=np.int64) if owner is None else np.asarray(owner, dtype=np.int64).reshape(-1)
+        if len(np.unique(own)) != len(own) or (len(own) and (own.min() < 0 or own.max() >= self.n)):
+            raise ValueError(f"TiledMaps.write: owner must hold distinct maps in [0, {self.n}), got {own.tolist()}")
+        p = np.asarray(poses, dtype=np.float64).reshape(len(own), 3)
         o = np.asarray(origin_body_m, dtype=np.float64).reshape(1, 2)
         ends = np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
         hits = np.asarray(hits_body_m, dtype=np.float64).reshape(-1, 2)
@@ -461,8 +468,9 @@ class TiledMaps:
 
         w_o, w_e, w_h = world(o), world(ends), world(hits)  # (N, 1|V|H, 2)
         allpts = np.concatenate([w_o, w_e, w_h], axis=1)
-        pad = (self._splat_cells + 1) * self.resolution_m
-        self.ensure_contains(allpts.reshape(-1, 2).min(axis=0) - pad, allpts.reshape(-1, 2).max(axis=0) + pad)
+        pad = (self._splat_cells + 1) * self.resolution_m  # the discs of new hit cells
+        flat = np.concatenate([w_o.reshape(-1, 2), w_e.reshape(-1, 2), w_h.reshape(-1, 2) - pad, w_h.reshape(-1, 2) + pad])
+        self.ensure_contains(flat.min(axis=0), flat.max(axis=0))
         grid = self.grid
         cells = grid.world_to_cell(allpts)  # (N, 1 + V + H, 2)
         lo = (cells.min(axis=1) - self._splat_cells) >> self.shift
@@ -470,7 +478,7 @@ class TiledMaps:
         self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
         v = len(ends)
         _write(self.tables, self.field, self.hits, self.misses, self.refcount, self.free, self._state,
-               np.float32(self.floor), self.shift, np.ascontiguousarray(cells[:, 0, :]),
+               np.float32(self.floor), self.shift, own, np.ascontiguousarray(cells[:, 0, :]),
                np.ascontiguousarray(cells[:, 1 : 1 + v, 0]), np.ascontiguousarray(cells[:, 1 : 1 + v, 1]),
                np.ascontiguousarray(cells[:, 1 + v :, 0]), np.ascontiguousarray(cells[:, 1 + v :, 1]),
                self._sp_dr, self._sp_dc, self._sp_val)  # fmt: skip

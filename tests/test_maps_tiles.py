@@ -1,0 +1,186 @@
+"""Per-particle maps on copy-on-write tiles (pfslam.maps.tiles): exact small cases, COW semantics, growth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pfslam.hitmiss import trace_misses
+from pfslam.maps.tiles import TiledMaps, splat_offsets
+from pfslam.scanmatch import scan_log_likelihood
+from pfslam.slam import HitCounts
+
+
+def exact_field(hits: np.ndarray, resolution_m: float, sigma_m: float, max_dist_m: float) -> np.ndarray:
+    """Brute force: −½ (min(d, d_max)/σ)², d the Euclidean distance between cell centres to the nearest hit."""
+    floor = -0.5 * (max_dist_m / sigma_m) ** 2
+    occ = np.argwhere(hits > 0)
+    out = np.full(hits.shape, floor)
+    if len(occ) == 0:
+        return out
+    r, c = np.indices(hits.shape)
+    d = np.full(hits.shape, np.inf)
+    for rr, cc in occ:
+        d = np.minimum(d, np.hypot(r - rr, c - cc) * resolution_m)
+    near = d < max_dist_m
+    out[near] = -0.5 * (d[near] / sigma_m) ** 2
+    return out
+
+
+def check_refcounts(m: TiledMaps) -> None:
+    high = int(m._state[1])
+    counts = np.bincount(m.tables[m.tables >= 0], minlength=high)
+    assert np.array_equal(m.refcount[:high], counts)
+    n_free = int(m._state[0])
+    assert sorted(m.free[:n_free].tolist()) == np.flatnonzero(counts == 0).tolist()
+
+
+def test_one_ray_equals_the_flat_counts() -> None:
+    m = TiledMaps(1, resolution_m=1.0, tile_cells=4, sigma_m=1.0, max_dist_m=1.5, half_width_m=8.0)
+    spec = m.grid
+    assert spec.shape == (16, 16)
+    origin, end = np.array([-3.5, -2.5]), np.array([[2.5, 0.5]])
+    m.write(np.zeros((1, 3)), origin, end, end)
+    misses, s2 = m.dense(0, "misses", crop=False)
+    hits, _ = m.dense(0, "hits", crop=False)
+    assert s2 == spec
+    want = np.zeros(spec.shape, dtype=np.int64)
+    for r, c in trace_misses(spec, origin, end):
+        want[r, c] = 1
+    assert np.array_equal(misses, want)
+    ref = HitCounts(spec)
+    ref.add(end)
+    assert np.array_equal(hits, ref.counts)
+    field, _ = m.dense(0, "field", crop=False)
+    np.testing.assert_allclose(field, exact_field(hits, 1.0, 1.0, 1.5), atol=1e-6)
+
+
+def test_splat_offsets_disc() -> None:
+    dr, dc, v = splat_offsets(0.05, 0.05, 0.3)
+    d = 0.05 * np.hypot(dr, dc)
+    assert (d < 0.3).all() and dr[0] == 0 and dc[0] == 0 and v[0] == 0.0
+    assert len(dr) == np.count_nonzero(np.hypot(*np.indices((13, 13)) - 6) * 0.05 < 0.3)
+
+
+def test_field_and_score_equal_the_dense_field() -> None:
+    rng = np.random.default_rng(3)
+    m = TiledMaps(1, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.35, half_width_m=2.0)
+    pts = rng.uniform(-1.5, 1.5, size=(40, 2))
+    m.write(np.zeros((1, 3)), [0.0, 0.0], pts, pts)
+    hits, spec = m.dense(0, "hits", crop=False)
+    field, _ = m.dense(0, "field", crop=False)
+    np.testing.assert_allclose(field, exact_field(hits, 0.1, 0.1, 0.35), atol=1e-5)
+    poses = np.c_[rng.uniform(-0.3, 0.3, (5, 2)), rng.uniform(-0.5, 0.5, 5)]
+    scan = rng.uniform(-1.0, 1.0, size=(30, 2))
+    got = m.score(poses, scan, owner=np.zeros(5, dtype=int))
+    want = scan_log_likelihood(poses, scan, field, spec, m.floor)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+
+
+def test_write_into_one_map_never_changes_another() -> None:
+    m = TiledMaps(2, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0)
+    wall = np.c_[np.full(20, 1.0), np.linspace(-1, 1, 20)]
+    m.write(np.zeros((2, 3)), [0.0, 0.0], wall, wall)
+    m.resample(np.array([0, 0]))
+    assert m.stats().tiles_shared == m.stats().tiles_live  # every tile held by both tables
+    before = [m.dense(1, layer, crop=False)[0].copy() for layer in ("hits", "misses", "field")]
+    m.write(np.array([[0.2, 0.1, 0.3]]), [0.0, 0.0], wall, wall, owner=[0])
+    after = [m.dense(1, layer, crop=False)[0] for layer in ("hits", "misses", "field")]
+    for b, a in zip(before, after):
+        assert np.array_equal(a, b)
+    assert not np.array_equal(m.dense(0, "hits", crop=False)[0], before[0])
+    check_refcounts(m)
+    assert 0 < m.stats().tiles_shared < m.stats().tiles_live
+
+
+def test_random_resample_and_write_sequences_match_flat_maps() -> None:
+    rng = np.random.default_rng(7)
+    n = 5
+    m = TiledMaps(n, resolution_m=0.1, tile_cells=4, sigma_m=0.1, max_dist_m=0.25, half_width_m=1.0, grow_m=0.5)
+    flat_hits: list[np.ndarray] = []
+    flat_miss: list[np.ndarray] = []
+    spec0 = None
+    for step in range(30):
+        if rng.random() < 0.4:
+            idx = rng.integers(0, n, n)
+            m.resample(idx)
+            flat_hits = [flat_hits[i].copy() for i in idx] if flat_hits else flat_hits
+            flat_miss = [flat_miss[i].copy() for i in idx] if flat_miss else flat_miss
+        else:
+            owner = rng.choice(n, size=rng.integers(1, n + 1), replace=False)
+            poses = np.c_[rng.uniform(-1.0, 1.0, (len(owner), 2)), rng.uniform(-3, 3, len(owner))]
+            pts = rng.uniform(-1.2, 1.2, size=(6, 2))
+            m.write(poses, [0.05, 0.0], pts, pts[:4], owner=owner)
+            # the flat reference: dense arrays on the (possibly grown) grid
+            spec = m.grid
+            if spec0 is None:
+                flat_hits = [np.zeros(spec.shape, np.int64) for _ in range(n)]
+                flat_miss = [np.zeros(spec.shape, np.int64) for _ in range(n)]
+            elif spec != spec0:
+                r0 = int(round((spec0.y_min_m - spec.y_min_m) / spec.resolution_m))
+                c0 = int(round((spec0.x_min_m - spec.x_min_m) / spec.resolution_m))
+                for lst in (flat_hits, flat_miss):
+                    for i in range(n):
+                        g = np.zeros(spec.shape, np.int64)
+                        g[r0 : r0 + spec0.rows, c0 : c0 + spec0.cols] = lst[i]
+                        lst[i] = g
+            spec0 = spec
+            for k, i in enumerate(owner):
+                c, s = np.cos(poses[k, 2]), np.sin(poses[k, 2])
+                w = poses[k, :2] + pts @ np.array([[c, s], [-s, c]])
+                o = poses[k, :2] + np.array([0.05 * c, 0.05 * s])
+                for j in range(len(w)):
+                    for r, cc in trace_misses(spec, o, w[j : j + 1]):
+                        flat_miss[i][r, cc] += 1
+                for r, cc in spec.world_to_cell(w[:4]):
+                    flat_hits[i][r, cc] += 1
+        check_refcounts(m)
+        if spec0 is not None:
+            for i in range(n):
+                assert np.array_equal(m.dense(i, "hits", crop=False)[0], flat_hits[i]), step
+                assert np.array_equal(m.dense(i, "misses", crop=False)[0], flat_miss[i]), step
+                np.testing.assert_allclose(m.dense(i, "field", crop=False)[0],
+                                           exact_field(flat_hits[i], 0.1, 0.1, 0.25), atol=1e-5)
+
+
+def test_growth_keeps_every_cell_in_place() -> None:
+    m = TiledMaps(2, resolution_m=0.5, tile_cells=4, sigma_m=0.5, max_dist_m=0.6, half_width_m=2.0, grow_m=2.0)
+    p = np.array([[1.2, 1.3]])
+    m.write(np.zeros((2, 3)), [0.0, 0.0], p, p)
+    spec = m.grid
+    cell = spec.world_to_cell(p[0])
+    far = np.array([[30.0, -25.0]])
+    m.write(np.zeros((1, 3)), [0.0, 0.0], far, far, owner=[1])
+    grown = m.grid
+    assert grown.x_min_m + grown.cols * grown.resolution_m > 30.0 and grown.y_min_m < -25.0
+    for i in range(2):
+        hits, g = m.dense(i, "hits", crop=False)
+        r, c = g.world_to_cell(p[0])
+        assert hits[r, c] == 1
+    assert m.dense(0, "hits", crop=False)[0].sum() == 1  # map 0 did not get the far point
+    assert tuple(cell) != tuple(grown.world_to_cell(p[0]))  # the table did re-embed
+    check_refcounts(m)
+
+
+def test_free_tiles_are_recycled_and_stats() -> None:
+    m = TiledMaps(3, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0)
+    pts = np.array([[0.3, 0.3], [-0.5, 0.4]])
+    m.write(np.zeros((3, 3)), [0.05, 0.05], pts, pts)
+    high = m.stats().tiles_high
+    m.resample(np.array([2, 2, 2]))
+    st = m.stats()
+    assert st.tiles_free == high - st.tiles_live and st.tiles_shared == st.tiles_live
+    m.write(np.full((3, 3), 0.01), [0.05, 0.05], pts, pts)  # detaches: reuses the freed slots first
+    assert m.stats().tiles_high == high
+    assert m.stats().bytes_per_particle == pytest.approx(
+        (m.stats().tiles_live * 8 * 8 * 8 + m.tables.nbytes) / 3)
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError):
+        TiledMaps(2, tile_cells=24)
+    m = TiledMaps(2, resolution_m=0.1, tile_cells=8)
+    with pytest.raises(ValueError):
+        m.resample(np.array([0, 2]))
+    with pytest.raises(ValueError):
+        m.write(np.zeros((2, 3)), [0, 0], [[1.0, 0.0]], [[1.0, 0.0]], owner=[1, 1])
