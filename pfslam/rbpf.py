@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .geometry import se2_compose, se2_relative
+from .grid import GridSpec
 from .likelihood import normalise_log_weights, weights_from_log
 from .logs.log import ScanLog
 from .maps.tiles import TiledMaps, TileStats
@@ -117,8 +118,10 @@ class ProposalConfig:
     noise_per_motion : float
         Its part proportional to the motion since the last update (metres per metre, radians per radian).
     search_xy_m, search_yaw_rad, search_xy_step_m, search_yaw_step_rad : float
-        An exhaustive window around the heaviest particle's start on its own map; every particle is
-        then shifted by the correction it finds before climbing (0 half-widths: no window).
+        An exhaustive window around the heaviest particle's start on its own map, scored on the
+        decorrelated points of the sensor model; every particle is then shifted by the correction it
+        finds before climbing (0 half-widths: no window). On Intel, ±0.3 m / ±0.1 rad is not enough
+        (one particle: 0.75 m against 0.046 m with ±0.6 m / ±0.2 rad).
     climb_xy_step_m, climb_yaw_step_rad : float
         First steps of the hill climb (:func:`pfslam.scanmatch.refine_poses`).
     climb_halvings, climb_max_iters : int
@@ -130,10 +133,10 @@ class ProposalConfig:
     noise_xy_m: float = 0.02
     noise_yaw_rad: float = 0.01
     noise_per_motion: float = 0.1
-    search_xy_m: float = 0.3
-    search_yaw_rad: float = 0.1
+    search_xy_m: float = 0.6
+    search_yaw_rad: float = 0.2
     search_xy_step_m: float = 0.1
-    search_yaw_step_rad: float = 0.025
+    search_yaw_step_rad: float = 0.02
     climb_xy_step_m: float = 0.05
     climb_yaw_step_rad: float = 0.02
     climb_halvings: int = 4
@@ -316,7 +319,7 @@ class Rbpf:
         out: F64 = se2_compose(self.poses[self.best], self.moved)
         return out
 
-    def map(self, layer: str = "hits") -> tuple[NDArray[np.generic], object]:
+    def map(self, layer: str = "hits") -> tuple[NDArray[np.generic], GridSpec]:
         """The heaviest particle's map layer (``"hits"``, ``"misses"``, ``"field"``) and its ``GridSpec``."""
         return self.maps.dense(self.best, layer)
 
@@ -423,9 +426,9 @@ class Rbpf:
         start = pred
         if pc.mode == "optimum" and n > 1:
             start = se2_compose(pred, self.rng.normal(0.0, 1.0, size=(n, 3)) * sig)
-        if self._offsets is not None:
+        if self._offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
-            s = self.maps.score(start[b] + self._offsets, match_pts, owner=np.full(len(self._offsets), b))
+            s = self.maps.score(start[b] + self._offsets, weight_pts, owner=np.full(len(self._offsets), b))
             start = start + self._offsets[int(np.argmax(s))]
         opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
                                  pc.climb_max_iters)

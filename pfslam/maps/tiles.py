@@ -560,7 +560,10 @@ class TiledMaps:
 
         Unknown tiles read 0 (counts) or the floor (field). ``crop``: only the box of known tiles.
         """
-        src = {"hits": self.hits, "misses": self.misses, "field": self.field}[layer]
+        layers: dict[str, NDArray[np.generic]] = {"hits": self.hits, "misses": self.misses, "field": self.field}
+        if layer not in layers:
+            raise ValueError(f"TiledMaps.dense: layer must be one of {sorted(layers)}, got {layer!r}")
+        src = layers[layer]
         tab = self.tables[i]
         t = self.tile_cells
         known = np.argwhere(tab >= 0)

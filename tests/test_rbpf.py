@@ -1,0 +1,126 @@
+"""The RBPF on per-particle tiled maps (pfslam.rbpf): configs, the sensor model's points, gating,
+ancestry, and whole runs on a small synthetic room and a short Freiburg prefix."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pfslam.bench import synthetic_log
+from pfslam.geometry import se2_compose
+from pfslam.rbpf import ProposalConfig, Rbpf, RbpfConfig, SensorModelConfig, decorrelated_points, run_log
+
+
+@pytest.fixture(scope="module")
+def room():
+    return synthetic_log(scans=240, seed=0, beams=361)
+
+
+def _ate(pose: np.ndarray, true: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum((pose[:, :2] - true[:, :2]) ** 2, axis=1))))
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs"),
+    [
+        (SensorModelConfig, {"sigma_m": 0.0}),
+        (SensorModelConfig, {"correlation_m": -1.0}),
+        (ProposalConfig, {"mode": "temperature"}),
+        (ProposalConfig, {"climb_xy_step_m": 0.0}),
+        (RbpfConfig, {"particles": 0}),
+        (RbpfConfig, {"resample_threshold": 1.5}),
+        (RbpfConfig, {"tile_cells": 48}),
+        (RbpfConfig, {"resampler": "wheel"}),
+    ],
+)
+def test_configs_validate_themselves(cls, kwargs) -> None:
+    with pytest.raises(ValueError):
+        cls(**kwargs)
+
+
+def test_configs_are_small() -> None:
+    from dataclasses import fields
+
+    for cls in (SensorModelConfig, ProposalConfig, RbpfConfig):
+        assert len(fields(cls)) <= 20
+
+
+def test_decorrelated_points_keep_one_per_box_in_beam_order() -> None:
+    a = np.linspace(0, np.pi / 2, 91)
+    pts = np.c_[2 * np.cos(a), 2 * np.sin(a)]  # a quarter circle of radius 2 m, ~3.5 cm apart
+    out = decorrelated_points(pts, 0.3)
+    assert 8 <= len(out) <= 25
+    rows = [int(np.flatnonzero((pts == q).all(axis=1))[0]) for q in out]
+    assert rows == sorted(rows) and rows[0] == 0  # a subset, in beam order, the first point kept
+    keys = np.floor(out / 0.3)
+    assert len(np.unique(keys, axis=0)) == len(out)
+    assert np.array_equal(decorrelated_points(pts, 0.0), pts)
+
+
+def test_gating_ancestry_and_the_first_map(room) -> None:
+    log, _ = room
+    cfg = RbpfConfig(particles=4, update_travel_m=0.3, update_turn_rad=0.15)
+    res = run_log(log.slice(0, 120), cfg, seed=0)
+    inc = log.odom_increment_body()
+    moved, want = np.zeros(3), []
+    for k in range(1, 120):
+        moved = se2_compose(moved, inc[k])
+        if math.hypot(moved[0], moved[1]) >= 0.3 or abs(moved[2]) >= 0.15:
+            want.append(k)
+            moved = np.zeros(3)
+    assert res.update_scans.tolist() == want
+    f = res.filter
+    assert f is not None and f.n_updates == len(want) + 1
+    path = f.best_path()
+    assert path.shape == (f.n_updates, 3) and np.array_equal(path[0], [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(path[-1], f.poses[f.best])
+    np.testing.assert_allclose(res.pose[want], path[1:], atol=1e-12)
+    assert len(res.neff) == len(want) and (res.neff >= 1 - 1e-9).all() and (res.neff <= 4 + 1e-9).all()
+    hits, spec = f.map("hits")
+    assert hits.sum() > 0 and spec.resolution_m == cfg.resolution_m
+
+
+@pytest.mark.parametrize("mode", ["optimum", "gaussian"])
+def test_the_rbpf_tracks_a_drifting_room(room, mode) -> None:
+    log, true = room
+    dr = log.odom_pose - log.odom_pose[0]
+    cfg = RbpfConfig(particles=8, proposal=ProposalConfig(mode=mode))
+    res = run_log(log, cfg, seed=1)
+    assert _ate(dr, true) > 0.1
+    assert _ate(res.pose, true) < 0.03
+    assert res.pose.shape == (len(log), 3)
+    assert res.stats.tiles_live > 0 and res.stats.bytes_per_particle > 0
+
+
+def test_seeds_are_deterministic(room) -> None:
+    log, _ = room
+    log = log.slice(0, 80)
+    a = run_log(log, RbpfConfig(particles=5), seed=0)
+    b = run_log(log, RbpfConfig(particles=5), seed=0)
+    assert np.array_equal(a.pose, b.pose) and np.array_equal(a.neff, b.neff)
+
+
+def test_one_dominant_particle_is_what_resampling_keeps() -> None:
+    f = Rbpf(RbpfConfig(particles=3, trace_misses=True), np.random.default_rng(0))
+    wall = np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)]
+    f.update(wall, np.zeros(2), np.zeros(3))
+    step = f.update(wall, np.zeros(2), np.array([0.3, 0.0, 0.0]))
+    assert step.updated and step.neff is not None and 1.0 <= step.neff <= 3.0
+    np.testing.assert_allclose(step.pose, f.pose())
+    misses, _ = f.map("misses")
+    assert misses.sum() > 0  # trace_misses writes free space
+
+
+@pytest.mark.realdata
+def test_mit_csail_prefix(freiburg_dir: Path) -> None:
+    from pfslam.benchmark import load_log
+    from pfslam.metrics import read_relations, relation_errors
+
+    log = load_log(freiburg_dir / "mit-csail.orig.bag").slice(0, 300)
+    res = run_log(log, RbpfConfig(particles=5), seed=0)
+    err = relation_errors(log.stamps_s, res.pose, read_relations(freiburg_dir / "mit-csail.relations")).summary()
+    assert err["relations_used"] > 50
+    assert err["relations_trans_mean_m"] < 0.08  # odometry alone: 1.68 m over the whole log
