@@ -27,8 +27,8 @@ weighs ``H_eff / H`` (an explicit beam-correlation factor, ``H_eff`` the number 
 beams on a 10 m wall at ``L = 0.3`` m counts as about 33 measurements, not 180. ``σ`` and ``L`` are
 physical quantities (metres), the same for every log, with nothing fitted to make ``N_eff`` behave.
 
-The matcher uses the same ``σ`` and ``d_max`` (the field stored in the tiles) on points thinned to one
-per ``match_spacing_m`` box, so that its cost does not depend on the laser's angular resolution.
+The matcher climbs on the same field (``σ``, ``d_max``, stored in the tiles) with every end point
+(``match_spacing_m = 0``); its exhaustive window is scored on the decorrelated points.
 
 **Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
 through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
@@ -87,14 +87,15 @@ class SensorModelConfig:
     correlation_m : float
         End points closer than this are one measurement in the weights (:func:`decorrelated_points`).
     match_spacing_m : float
-        The matcher uses one end point per box of this side (0: every end point).
+        The matcher uses one end point per box of this side (0: every end point, the default: on MIT
+        CSAIL with one particle, 0.1 m boxes gave 0.25 m against 0.034 m for every point).
     """
 
     sigma_m: float = 0.05
     max_dist_m: float = 0.3
     max_range_m: float = 15.0
     correlation_m: float = 0.3
-    match_spacing_m: float = 0.1
+    match_spacing_m: float = 0.0
 
     def __post_init__(self) -> None:
         _positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")

@@ -12,6 +12,7 @@ import resource
 import sys
 import time
 from dataclasses import replace
+from typing import Any
 
 from pfslam.benchmark import FREIBURG_LOGS, _freiburg_paths, load_log
 from pfslam.metrics import read_relations, relation_errors
@@ -26,9 +27,9 @@ def configured(changes: list[str], particles: int) -> RbpfConfig:
         v: object = value if not value.replace(".", "", 1).replace("-", "", 1).replace("e", "", 1).isdigit() else (
             float(value) if any(ch in value for ch in ".e") else int(value))
         if len(parts) == 1:
-            cfg = replace(cfg, **{parts[0]: v})
+            cfg = replace(cfg, **{parts[0]: v})  # type: ignore[arg-type]
         else:
-            sub = getattr(cfg, parts[0])
+            sub: Any = getattr(cfg, parts[0])
             cfg = replace(cfg, **{parts[0]: replace(sub, **{parts[1]: v})})
     return cfg
 
