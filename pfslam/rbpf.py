@@ -123,6 +123,12 @@ class ProposalConfig:
         decorrelated points of the sensor model; every particle is then shifted by the correction it
         finds before climbing (0 half-widths: no window). On Intel, ±0.3 m / ±0.1 rad is not enough
         (one particle: 0.75 m against 0.046 m with ±0.6 m / ±0.2 rad).
+    search_share : float
+        The fraction of the particles (the heaviest always among them, the others drawn at random) that
+        take the window's correction; the rest climb from their own prediction. A wrong correction
+        (a jump to a similar-looking place) then leaves particles that did not jump, and the weights
+        choose: on MIT CSAIL one particle taking every correction scored 0.034 m or 0.27 m depending
+        on a 0.02 s change of the odometry offset.
     climb_xy_step_m, climb_yaw_step_rad : float
         First steps of the hill climb (:func:`pfslam.scanmatch.refine_poses`).
     climb_halvings, climb_max_iters : int
@@ -138,6 +144,7 @@ class ProposalConfig:
     search_yaw_rad: float = 0.2
     search_xy_step_m: float = 0.1
     search_yaw_step_rad: float = 0.02
+    search_share: float = 0.5
     climb_xy_step_m: float = 0.05
     climb_yaw_step_rad: float = 0.02
     climb_halvings: int = 4
@@ -148,6 +155,8 @@ class ProposalConfig:
     def __post_init__(self) -> None:
         if self.mode not in ("optimum", "gaussian"):
             raise ValueError(f"ProposalConfig.mode must be 'optimum' or 'gaussian', got {self.mode!r}")
+        if not (0.0 < self.search_share <= 1.0):
+            raise ValueError(f"ProposalConfig.search_share must be in (0, 1], got {self.search_share}")
         _non_negative(self, "noise_xy_m", "noise_yaw_rad", "noise_per_motion", "search_xy_m", "search_yaw_rad",
                       "climb_halvings", "climb_max_iters")
         _positive(self, "search_xy_step_m", "search_yaw_step_rad", "climb_xy_step_m", "climb_yaw_step_rad",
@@ -430,7 +439,10 @@ class Rbpf:
         if self._offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
             s = self.maps.score(start[b] + self._offsets, weight_pts, owner=np.full(len(self._offsets), b))
-            start = start + self._offsets[int(np.argmax(s))]
+            take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
+            take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
+            start = start.copy()
+            start[take] += self._offsets[int(np.argmax(s))]
         opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
                                  pc.climb_max_iters)
         if pc.mode == "optimum":
