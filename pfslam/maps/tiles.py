@@ -213,10 +213,23 @@ def _score(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift):  # p
         ri = int(r0)
         ac = fc - c0
         ar = fr - r0
-        f00 = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
-        f01 = _cell(tables, i, field, ri, ci + 1, shift, mask, rows, cols, floor)
-        f10 = _cell(tables, i, field, ri + 1, ci, shift, mask, rows, cols, floor)
-        f11 = _cell(tables, i, field, ri + 1, ci + 1, shift, mask, rows, cols, floor)
+        lr = ri & mask
+        lc = ci & mask
+        if lr < mask and lc < mask and 0 <= ri and ri + 1 < rows and 0 <= ci and ci + 1 < cols:
+            # the four cells in one tile (31 points in 32 with 32-cell tiles): one table read
+            t = tables[i, ri >> shift, ci >> shift]
+            if t < 0:
+                total += floor
+                continue
+            f00 = np.float64(field[t, lr, lc])
+            f01 = np.float64(field[t, lr, lc + 1])
+            f10 = np.float64(field[t, lr + 1, lc])
+            f11 = np.float64(field[t, lr + 1, lc + 1])
+        else:
+            f00 = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
+            f01 = _cell(tables, i, field, ri, ci + 1, shift, mask, rows, cols, floor)
+            f10 = _cell(tables, i, field, ri + 1, ci, shift, mask, rows, cols, floor)
+            f11 = _cell(tables, i, field, ri + 1, ci + 1, shift, mask, rows, cols, floor)
         top = (1.0 - ac) * f00 + ac * f01
         bot = (1.0 - ac) * f10 + ac * f11
         total += (1.0 - ar) * top + ar * bot
