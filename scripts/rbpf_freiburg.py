@@ -51,15 +51,16 @@ def main() -> int:
         if a.max_scans is not None:
             log = log.slice(0, a.max_scans)
         for seed in a.seeds:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = run_log(log, cfg, seed=seed, odom_time_offset_s=offset)
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             err = relation_errors(log.stamps_s, res.pose, read_relations(rel_path)).summary()
             row = {"log": name, "seed": seed, "particles": a.particles, "set": a.set, "scans": len(log),
                    "trans_mean_m": round(float(err["relations_trans_mean_m"]), 4),
                    "rot_mean_deg": round(float(err["relations_rot_mean_deg"]), 3),
                    "relations_used": err["relations_used"], "wall_s": round(wall, 1),
-                   "realtime": round(log.duration_s / wall, 1), "offset_s": res.odom_time_offset_s,
+                   "realtime": round(log.duration_s / wall, 1), "cpu_s": round(cpu, 1),
+                   "realtime_cpu": round(log.duration_s / cpu, 1), "offset_s": res.odom_time_offset_s,
                    "updates": len(res.update_scans), "resampled": int(res.resampled.sum()),
                    "neff_median": round(float(sum(sorted(res.neff)[len(res.neff) // 2: len(res.neff) // 2 + 1])), 2),
                    "timings": {k: round(v, 1) for k, v in res.timings.items()},
