@@ -6,6 +6,8 @@ copy-on-write between particles that descend from one ancestor). One update, onc
 ``angularUpdate``)::
 
     predict   x'_i = x_i ⊕ u                       u: odometry since the last update (body frame)
+    search    an exhaustive window around the heaviest particle's start, on its map; half of the
+              particles (the heaviest among them) take its correction (a mixture proposal)
     propose   match the scan against map i from x'_i (own map, own start):
               "optimum":  x_i ← hill-climb optimum from x'_i ⊕ e_i, e_i ~ N(0, Σ_u)   (GMapping)
               "gaussian": sample x_i ~ N(μ_i, Σ_i) of the likelihood × motion prior around the optimum,

@@ -42,8 +42,28 @@ def main() -> int:
     p.add_argument("--max-scans", type=int, default=None)
     p.add_argument("--offset", default="auto", help="odometry time offset: 'auto', a number, or 'none'")
     p.add_argument("--set", nargs="*", default=[], help="config changes, e.g. sensor.sigma_m=0.1")
+    p.add_argument("--killian", action="store_true", help="map MIT Killian (not scored): time, tiles, peak memory")
     a = p.parse_args()
     cfg = configured(a.set, a.particles)
+    if a.killian:
+        from pfslam.benchmark import MAP_ONLY_LOGS
+        from pfslam.data import data_dir
+
+        root = data_dir(None)
+        assert root is not None, "set PFSLAM_DATA_DIR"
+        file, opts = MAP_ONLY_LOGS["mit-killian"]
+        log = load_log(root / "freiburg" / file, range_max_m=opts["range_max_m"])
+        if a.max_scans is not None:
+            log = log.slice(0, a.max_scans)
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = run_log(log, cfg, seed=a.seeds[0])
+        print(json.dumps({"log": "mit-killian", "scans": len(log), "particles": a.particles,
+                          "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(time.process_time() - c0, 1),
+                          "updates": len(res.update_scans), "tiles_live": res.stats.tiles_live,
+                          "max_tiles_live": res.max_tiles_live, "tiles_high": res.stats.tiles_high,
+                          "mb_per_particle": round(res.stats.bytes_per_particle / 2**20, 2),
+                          "maxrss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)}), flush=True)
+        return 0
     offset: float | str | None = None if a.offset == "none" else (a.offset if a.offset == "auto" else float(a.offset))
     for name in a.logs:
         log_path, rel_path = _freiburg_paths(name, None)
