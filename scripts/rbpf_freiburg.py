@@ -42,6 +42,7 @@ def main() -> int:
     p.add_argument("--max-scans", type=int, default=None)
     p.add_argument("--offset", default="auto", help="odometry time offset: 'auto', a number, or 'none'")
     p.add_argument("--set", nargs="*", default=[], help="config changes, e.g. sensor.sigma_m=0.1")
+    p.add_argument("--save-dir", default=None, help="write <log>_<seed>_pose.npy and _neff.npy there")
     p.add_argument("--killian", action="store_true", help="map MIT Killian (not scored): time, tiles, peak memory")
     a = p.parse_args()
     cfg = configured(a.set, a.particles)
@@ -88,6 +89,11 @@ def main() -> int:
                    "max_tiles_live": res.max_tiles_live, "mb_per_particle": round(res.stats.bytes_per_particle / 2**20, 2),
                    "maxrss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)}
             print(json.dumps(row), flush=True)
+            if a.save_dir is not None:
+                import numpy as np
+
+                np.save(f"{a.save_dir}/{name}_{seed}_pose.npy", res.pose)
+                np.save(f"{a.save_dir}/{name}_{seed}_neff.npy", res.neff)
     return 0
 
 
