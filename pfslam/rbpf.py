@@ -505,6 +505,9 @@ class RbpfResult:
     max_tiles_live : int
         Most live tiles at any update.
     odom_time_offset_s : float
+        The odometry time offset used (0 when off).
+    filter : Rbpf or None
+        The filter at the end (its maps, ancestry and timings), for inspection.
     """
 
     pose: F64
