@@ -22,6 +22,8 @@ section, and each section checks its own values when it is made::
       pose_graph   PoseGraphConfig        loop closure (pfslam.backend)
         odometry, constraints (with its own matcher), optimization
       time_offset  TimeOffsetConfig       the odometry's time offset (pfslam.frontend.timeoffset)
+      rbpf         RbpfSection            per-particle maps, the RBPF (pfslam.rbpf, pfslam.maps)
+        sensor, proposal
 
 A configuration is written down as nested plain values (:meth:`SlamConfig.to_dict`, read back by
 :meth:`SlamConfig.from_dict`), as TOML (:func:`to_toml`, :func:`from_toml`; ``pfslam run --config FILE``),
@@ -39,6 +41,8 @@ from typing import Any, TypeVar
 
 from .mapping import LOG4
 from .motion import noise_vector
+from .rbpf import ProposalConfig as RbpfProposalConfig
+from .rbpf import SensorModelConfig
 from .resample import RESAMPLERS
 
 NoiseSpec = float | tuple[float, float, float]
@@ -640,6 +644,43 @@ class TimeOffsetConfig:
             raise ValueError(f"TimeOffsetConfig.scans must be at least 10, got {self.scans!r}")
 
 
+# --- per-particle maps ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RbpfSection:
+    """The Rao-Blackwellized filter (:mod:`pfslam.rbpf`): every particle with its own map, on shared
+    copy-on-write tiles (:mod:`pfslam.maps`).
+
+    Its particles, gating, resampling and map resolution are the configuration's own sections; this
+    section holds only what the shared-map filter has no counterpart for. The RBPF carries its motion
+    noise in its proposal and takes its weights from its sensor model, so with it the ``motion`` noise
+    is zero and ``weighting`` stays at its defaults (checked).
+
+    Attributes
+    ----------
+    enabled : bool
+    tile_cells : int
+        Tile side in cells (a power of two).
+    trace_misses : bool
+        Trace every beam into the maps' miss counts (free space in :meth:`pfslam.slam.ParticleSlam.map`).
+    sensor : pfslam.rbpf.SensorModelConfig
+        The end-point model: σ, the field's reach, and the beam-correlation length (no temperature).
+    proposal : pfslam.rbpf.ProposalConfig
+        The improved proposal of each particle on its own map.
+    """
+
+    enabled: bool = False
+    tile_cells: int = 32
+    trace_misses: bool = False
+    sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
+    proposal: RbpfProposalConfig = field(default_factory=RbpfProposalConfig)
+
+    def __post_init__(self) -> None:
+        if self.tile_cells < 2 or self.tile_cells & (self.tile_cells - 1):
+            raise ValueError(f"RbpfSection.tile_cells must be a power of two >= 2, got {self.tile_cells}")
+
+
 # --- the whole ---------------------------------------------------------------------------------
 
 
@@ -674,6 +715,7 @@ class SlamConfig:
     estimate: EstimateConfig = field(default_factory=EstimateConfig)
     pose_graph: PoseGraphConfig = field(default_factory=PoseGraphConfig)
     time_offset: TimeOffsetConfig = field(default_factory=TimeOffsetConfig)
+    rbpf: RbpfSection = field(default_factory=RbpfSection)
 
     def __post_init__(self) -> None:
         _at_least_one(self, "particles")
@@ -695,6 +737,26 @@ class SlamConfig:
                 raise ValueError("SlamConfig: pose_graph.enabled needs proposal.kind='scanmatch', particles=1 and proposal.matcher.field.source='hits'")
             if fc.cleared_logodds is not None or fc.min_hit_ratio is not None:
                 raise ValueError("SlamConfig: pose_graph.enabled does not support proposal.matcher.field.cleared_logodds or min_hit_ratio")
+        if self.rbpf.enabled:
+            self._check_rbpf()
+
+    def _check_rbpf(self) -> None:
+        """The rules of ``rbpf.enabled``: what the per-particle filter reads from the other sections."""
+        why = []
+        if self.gating.travel_m is None or self.gating.turn_rad is None:
+            why.append("motion gating with both gating.travel_m and gating.turn_rad")
+        if self.proposal.kind != "motion" or self.pose_graph.enabled:
+            why.append("proposal.kind='motion' and no pose_graph (each particle matches on its own map instead)")
+        if self.scan.max_hit_range_m != self.rbpf.sensor.max_range_m:
+            why.append(f"scan.max_hit_range_m equal to rbpf.sensor.max_range_m ({self.rbpf.sensor.max_range_m})")
+        if noise_vector(self.motion.noise.std).any() or self.motion.noise.per_motion is not None:
+            why.append("motion.noise zero (the RBPF's proposal carries the motion noise: rbpf.proposal.noise_*)")
+        if self.weighting != WeightingConfig():
+            why.append("weighting at its defaults (the weights come from rbpf.sensor)")
+        if self.estimate.method != "heaviest":
+            why.append("estimate.method='heaviest' (the output is the heaviest particle's path)")
+        if why:
+            raise ValueError("SlamConfig: rbpf.enabled needs " + "; ".join(why))
 
     # --- changing and writing down ---
 
@@ -742,6 +804,7 @@ _SECTIONS: dict[str, type] = {
     "scan": ScanConfig, "motion": MotionConfig, "gating": GatingConfig, "map": MapConfig,
     "weighting": WeightingConfig, "proposal": ProposalConfig, "resample": ResampleConfig,
     "estimate": EstimateConfig, "pose_graph": PoseGraphConfig, "time_offset": TimeOffsetConfig,
+    "rbpf": RbpfSection,
 }  # fmt: skip
 
 

@@ -263,11 +263,12 @@ class LogOddsMap:
         self.grow_count = 0
 
     @classmethod
-    def from_config(cls, config: MapConfig) -> LogOddsMap:
-        """The filter's initial map: ``GridSpec.centred(resolution_m, half_width_m)`` with the
-        section's log-odds update, clipping and growth (the one place a map is made from settings)."""
+    def from_config(cls, config: MapConfig, spec: GridSpec | None = None) -> LogOddsMap:
+        """The filter's initial map: ``GridSpec.centred(resolution_m, half_width_m)`` (or ``spec``) with
+        the section's log-odds update, clipping and growth (the one place a map is made from settings)."""
         c = config
-        return cls(GridSpec.centred(c.resolution_m, c.half_width_m), step=c.logodds_step, logodds_min=c.logodds_min,
+        spec = GridSpec.centred(c.resolution_m, c.half_width_m) if spec is None else spec
+        return cls(spec, step=c.logodds_step, logodds_min=c.logodds_min,
                    logodds_max=c.logodds_max, occupied_threshold=c.occupied_threshold, chunk_m=c.chunk_m,
                    margin_m=c.margin_m, free_step=c.free_step, sticky=c.sticky)  # fmt: skip
 

@@ -7,7 +7,8 @@
 * ``scanmatch`` — the Freiburg logs, first round: motion-gated updates and GMapping's improved
   proposal on hit counts, one particle;
 * ``benchmark`` — that, with the odometry's time offset estimated and moving objects faded from the
-  matcher's map.
+  matcher's map;
+* ``rbpf`` — the Rao-Blackwellized filter: 30 particles, each with its own map (experimental).
 
 ``pfslam profiles`` lists them, ``pfslam profiles NAME`` prints one as TOML.
 """
@@ -25,6 +26,7 @@ from .config import (
     MotionConfig,
     NoiseConfig,
     ProposalConfig,
+    RbpfSection,
     ResampleConfig,
     ScanConfig,
     SlamConfig,
@@ -72,7 +74,21 @@ BENCHMARK = SCANMATCH.with_({
     "proposal.matcher.field.min_hit_ratio": 0.3,
 })
 
-PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK}
+# the Rao-Blackwellized filter (issue 10, first round): 30 particles, each matched against its own map
+# (copy-on-write tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of
+# wall), selective resampling below N/2; not the default yet: Intel breaks on one seed in three
+# (0.59 m) and FR079 stays at 0.069 m (the benchmark profile: 0.061)
+RBPF = SlamConfig(
+    particles=30,
+    scan=ScanConfig(max_hit_range_m=15.0),
+    motion=MotionConfig(model="se2", noise=NoiseConfig(std=0.0), noise_at="update"),  # the proposal carries the noise
+    gating=GatingConfig(travel_m=0.2, turn_rad=0.1),
+    resample=ResampleConfig(method="systematic", threshold=0.5),
+    time_offset=TimeOffsetConfig(offset_s="auto"),
+    rbpf=RbpfSection(enabled=True),
+)
+
+PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF}
 """The named configurations (see the module docstring)."""
 
 SUMMARIES: dict[str, str] = {
@@ -80,6 +96,7 @@ SUMMARIES: dict[str, str] = {
     "best": "the simulated THOR sets (SE(2) motion, tempered weights, weighted mean, sticky walls)",
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
+    "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (experimental, not yet a default)",
 }
 """One line per profile, for ``pfslam profiles``."""
 

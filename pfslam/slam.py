@@ -46,14 +46,15 @@ from .frontend.proposal import ScanMatchProposal
 from .frontend.timeoffset import estimate_time_offset, shift_odometry
 from .geometry import body_to_map_xy, se2_compose, se2_relative
 from .grid import GridSpec
-from .likelihood import CorrelationWeights, weights_from_log
+from .likelihood import CorrelationWeights, padded_map, weights_from_log
 from .logs.log import ScanLog
 from .mapping import LogOddsMap
 from .motion import MotionModel
 from .profiles import PROFILES
 from .resample import Resampler
 from .robot import Robot
-from .scans import ScanClassifier, ScanPoints
+from .rbpf import Rbpf, RbpfConfig
+from .scans import ScanClassifier, ScanPoints, map_from_poses
 
 F64 = NDArray[np.float64]
 
@@ -139,6 +140,7 @@ class ParticleSlam:
         self.estimate = ESTIMATORS[c.estimate.method]
         self.resampler = Resampler(c.resample)
         self.graph = GraphMapper(c.pose_graph, c.map.resolution_m) if c.pose_graph.enabled else None
+        self.rbpf = Rbpf(rbpf_config(c), self.rng) if c.rbpf.enabled else None
         self.poses = np.zeros((c.particles, 3))
         self.log_w = np.full(c.particles, -math.log(c.particles))
         self.timings: dict[str, float] = dict(predict_s=0.0, update_s=0.0, map_s=0.0, resample_s=0.0, scan_s=0.0)
@@ -156,11 +158,24 @@ class ParticleSlam:
 
     def pose(self) -> F64:
         """The current estimate ``(3,)`` ``[x_m, y_m, yaw_rad]``, map frame."""
-        return self.estimate(self.poses, self.log_w)
+        return self.estimate(self.poses, self.log_w) if self.rbpf is None else self.rbpf.pose()
 
     def map(self) -> LogOddsMap:
-        """The log-odds map (with a pose graph: rebuilt from the nodes at their current poses)."""
+        """The log-odds map (with a pose graph: rebuilt from the nodes at their current poses; with the
+        RBPF: the heaviest particle's, from its hit and miss counts)."""
+        if self.rbpf is not None:
+            return self._rbpf_map()
         return self.grid_map if self.graph is None else self.graph.logodds_map(self.config.map)
+
+    def _rbpf_map(self) -> LogOddsMap:
+        assert self.rbpf is not None
+        hits, grid = self.rbpf.map("hits")
+        misses, _ = self.rbpf.map("misses")
+        out = LogOddsMap.from_config(self.config.map, grid)
+        lo = hits.astype(np.float32) * np.float32(out.step) - misses.astype(np.float32) * np.float32(out.free_step)
+        out.logodds[:] = np.clip(lo, out.logodds_min, out.logodds_max)
+        out.occupied_flat[:] = padded_map(out.logodds > np.float32(out.occupied_threshold), grid)
+        return out
 
     def update(self, ranges_m: ArrayLike, odom_pose: ArrayLike, joints_rad: ArrayLike | None = None,
                angles_rad: ArrayLike | None = None) -> Step:  # fmt: skip
@@ -184,6 +199,8 @@ class ParticleSlam:
         odom = np.asarray(odom_pose, dtype=np.float64)
         if odom.shape != (3,) or not np.isfinite(odom).all():
             raise ValueError(f"scan {k}: odom_pose must be 3 finite numbers [x_m, y_m, yaw_rad], got {odom_pose!r}")
+        if self.rbpf is not None:
+            return self._rbpf_update(k, ranges_m, odom, joints_rad, angles_rad)
         if self._odom is None:
             self._odom = odom
             return self._start(ranges_m, joints_rad, angles_rad)
@@ -264,9 +281,29 @@ class ParticleSlam:
             est = self.poses[0].copy()
         return est
 
+    def _rbpf_update(self, k: int, ranges_m: ArrayLike, odom: F64, joints_rad: ArrayLike | None,
+                     angles_rad: ArrayLike | None) -> Step:  # fmt: skip
+        """One scan through the RBPF (its own gating, proposal, weights, maps and resampling)."""
+        assert self.rbpf is not None
+        inc = np.zeros(3) if self._odom is None else se2_relative(self._odom, odom)
+        self._odom = odom
+        with self._timed("scan_s"):
+            sp = self.classifier.classify(ranges_m, joints_rad, angles_rad)
+        with self._timed("update_s"):
+            st = self.rbpf.update(sp.hits_xy_m, sp.origin_xy_m, inc, sp.vertices_xy_m)
+        up = st.updated and k > 0
+        return Step(k, st.pose, updated=up, update_pose=st.pose if up else None,
+                    neff=math.nan if st.neff is None else st.neff, resampled=st.resampled,
+                    node=self.rbpf.n_updates - 1, node_offset=self.rbpf.moved.copy())  # fmt: skip
+
     def finish(self, steps: list[Step]) -> F64 | None:
-        """End a run: with a pose graph, optimise once more and return every scan's pose ``(K, 3)``
-        (its node's corrected pose composed with the odometry since that node); else ``None``."""
+        """End a run: every scan's pose ``(K, 3)`` as the end knows it, or ``None`` when that is the
+        estimate as it ran. With a pose graph, optimise once more and compose each node's corrected pose
+        with the odometry since it; with the RBPF, the heaviest particle's line of ancestors instead."""
+        if self.rbpf is not None:
+            nodes = np.array([s.node for s in steps], dtype=np.int64)
+            offsets = np.array([s.node_offset for s in steps], dtype=np.float64).reshape(-1, 3)
+            return se2_compose(self.rbpf.best_path()[nodes], offsets)
         if self.graph is None:
             return None
         with self._timed("loop_s"):
@@ -346,6 +383,18 @@ class SlamResult:
     def scans_per_s(self) -> float:
         """Scans processed per second of wall time."""
         return len(self.pose) / max(self.timings["wall_s"], 1e-12)
+
+
+def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
+    """The :class:`~pfslam.rbpf.RbpfConfig` of ``cfg.rbpf``: particles, gating, resampling and map
+    placement come from the configuration's own sections (scan classification is done before)."""
+    g, r = cfg.gating, cfg.rbpf
+    assert g.travel_m is not None and g.turn_rad is not None  # SlamConfig checks it
+    return RbpfConfig(
+        particles=cfg.particles, update_travel_m=g.travel_m, update_turn_rad=g.turn_rad, resample_threshold=cfg.resample.threshold,
+        resampler=cfg.resample.method, resolution_m=cfg.map.resolution_m, tile_cells=r.tile_cells,
+        map_half_width_m=cfg.map.half_width_m, trace_misses=r.trace_misses, sensor=r.sensor, proposal=r.proposal,
+    )  # fmt: skip
 
 
 def estimate_odometry_offset(log: ScanLog, cfg: SlamConfig) -> float:
@@ -433,7 +482,8 @@ def run(
             snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
     corrected = slam.finish(steps)
     pose = np.array([s.pose for s in steps]) if corrected is None else corrected
-    grid_map = slam.map()
+    # the RBPF's map: the study's log-odds map of its update scans along the best particle's path
+    grid_map = slam.map() if slam.rbpf is None else map_from_poses(log, pose, [0, *(s.scan for s in steps if s.updated)], cfg)[0]
     timings = dict(slam.timings, **({"offset_s": t_offset} if cfg.time_offset.offset_s is not None else {}))
     timings["wall_s"] = time.perf_counter() - t_start
     return SlamResult(
