@@ -85,3 +85,14 @@ def test_the_profiles_command_lists_and_prints(capsys: pytest.CaptureFixture[str
     diff = capsys.readouterr().out
     assert diff.startswith('base = "scanmatch"') and "min_hit_ratio = 0.3" in diff and "particles" not in diff
     assert from_toml(diff) == PROFILES["benchmark"]
+
+
+def test_the_readme_layout_names_every_module() -> None:
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    start = readme.index("## Layout")
+    layout = readme[start : readme.index("\n## ", start + 1)]
+    modules = [p for p in (root / "pfslam").rglob("*.py") if "__pycache__" not in p.parts and p.stem not in ("__init__", "__main__")]
+    assert [str(p.relative_to(root)) for p in modules if p.stem not in layout] == []
