@@ -15,18 +15,23 @@ dependencies:
       - babel==2.19.0
       - backports-zstd==1.8.1
       - beautifulsoup4==4.15.0
+      - bokeh==3.9.2
       - certifi==2026.10.19.post1
       - charset-normalizer==3.5.3
       - click==8.5.1
+      - cloudpickle==3.1.3
       - comm==0.2.3
       - contourpy==1.3.3
       - cycler==0.12.1
+      - dask==2026.11.0
       - debugpy==1.8.22
+      - distributed==2026.11.0
       - docutils==0.21.2
       - entrypoints==0.4.2
       - executing==2.3.0
       - fastjsonschema==2.22.3
       - fonttools==4.69.1
+      - fsspec==2026.9.0
       - greenlet==3.5.6
       - idna==3.22
       - imagesize==2.0.1
@@ -51,6 +56,7 @@ dependencies:
       - librt==0.17.0
       - linkify-it-py==2.2.0
       - llvmlite==0.50.0
+      - locket==1.0.0
       - lz4==4.4.5
       - markdown-it-py==3.0.0
       - markupsafe==3.0.4
@@ -58,10 +64,12 @@ dependencies:
       - matplotlib-inline==0.2.2
       - mdit-py-plugins==0.7.0
       - mdurl==0.1.2
+      - msgpack==1.2.4
       - mypy==2.4.1
       - mypy-extensions==1.2.0
       - myst-nb==1.4.0
       - myst-parser==3.0.1
+      - narwhals==2.31.0
       - nbclient==0.11.0
       - nbformat==5.11.1
       - nest-asyncio2==1.7.4
@@ -71,6 +79,7 @@ dependencies:
       - packaging==26.4
       - papermill==2.7.0
       - parso==0.8.8
+      - partd==1.4.2
       - pathspec==1.1.1
       - pexpect==4.9.0
       - pillow==13.0.0
@@ -81,6 +90,7 @@ dependencies:
       - psutil==7.2.2
       - ptyprocess==0.7.0
       - pure-eval==0.2.4
+      - pyarrow==26.0.1
       - pybtex==0.26.1
       - pybtex-docutils==1.0.3
       - pydata-sphinx-theme==0.17.1
@@ -98,6 +108,7 @@ dependencies:
       - scipy==1.17.1
       - setuptools==84.2.1
       - snowballstemmer==3.2.1
+      - sortedcontainers==2.4.0
       - soupsieve==2.10
       - sphinx==7.4.7
       - sphinx-book-theme==1.3.0
@@ -119,7 +130,9 @@ dependencies:
       - sqlalchemy==2.1.10
       - stack-data==0.6.3
       - tabulate==0.10.0
+      - tblib==3.2.2
       - tenacity==9.2.1
+      - toolz==1.2.0
       - tornado==6.6.2
       - tqdm==4.70.1
       - traitlets==5.16.1
@@ -129,5 +142,7 @@ dependencies:
       - wcwidth==0.9.6
       - wheel==0.48.0
       - widgetsnbextension==4.0.16
+      - xyzservices==2026.9.1
+      - zict==3.0.0
       - zipp==4.1.2
       - -e ..

@@ -29,7 +29,7 @@ def test_direct_dependencies_are_in_the_lock():
     text = (ROOT / "pyproject.toml").read_text()
     locked = {p.split("==")[0].lower() for p in _conda_env_module().pins(ENV / "requirements.txt")}
     for name in ["numpy", "scipy", "numba", "opencv-python-headless", "matplotlib", "tqdm", "rosbags",
-                 "jupyter-book", "ipywidgets", "papermill", "pytest", "mypy"]:
+                 "jupyter-book", "ipywidgets", "papermill", "pytest", "mypy", "dask", "pyarrow", "bokeh"]:
         assert f'"{name}' in text
         assert name in locked, name
 
