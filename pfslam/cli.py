@@ -7,6 +7,8 @@ Sub-commands::
     pfslam profiles [NAME [--against BASE]]
     pfslam bench    [--out DIR]
     pfslam evaluate --relations FILE --trajectory FILE.tum
+    pfslam sweep    SPEC.toml [--out RESULTS] [--workers N | --scheduler ADDRESS] [--max-scans N]
+    pfslam sweep    summary RESULTS [--baseline NAME] [--metrics ...]
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "profiles": ("pfslam.profiles", "list the named configurations, or print one as TOML"),
     "bench": ("pfslam.eval.bench", "measure the update kernel and end-to-end speed"),
     "evaluate": ("pfslam.eval.evaluate", "score a TUM trajectory against benchmark relations"),
+    "sweep": ("pfslam.eval.sweep", "run configurations x seeds x data sets on Dask (SPEC.toml), or summarise one (summary RESULTS)"),
 }
 
 
