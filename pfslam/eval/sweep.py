@@ -209,7 +209,7 @@ def _short(value: Any) -> str:
     return short(tuple(value) if isinstance(value, list) else value)
 
 
-def _dataset(entry: Any, max_scans: int | None) -> DataSet:
+def _dataset(entry: Any, max_scans: int | None, override: int | None = None) -> DataSet:
     from .benchmark import FREIBURG_LOGS
 
     table = {"name": entry} if isinstance(entry, str) else dict(entry)
@@ -217,7 +217,7 @@ def _dataset(entry: Any, max_scans: int | None) -> DataSet:
     if unknown or "name" not in table:
         raise KeyError(f"a data set is a name or a table of name, max_scans, log, relations; got {entry!r}")
     name = str(table["name"])
-    n = table.get("max_scans", max_scans)
+    n = override if override is not None else table.get("max_scans", max_scans)
     if n is not None and not (isinstance(n, int) and n >= 2):
         raise ValueError(f"{name}: max_scans must be an integer of at least 2, got {n!r}")
     if "log" in table or "relations" in table:
@@ -237,7 +237,8 @@ def _dataset(entry: Any, max_scans: int | None) -> DataSet:
 def parse_spec(text: str, max_scans: int | None = None) -> SweepSpec:
     """A :class:`SweepSpec` from TOML text (see the module docstring).
 
-    ``max_scans`` overrides the spec's (a shorter sweep of the same spec, for a first look).
+    ``max_scans`` overrides every ``max_scans`` of the spec (a shorter sweep of the same spec, for a first
+    look; its runs are other runs, with other ids).
 
     >>> s = parse_spec('profiles = ["best"]\\nseeds = [0, 1]\\ndatasets = ["room"]\\n'
     ...                '[set]\\nparticles = 10\\n[grid]\\n"weighting.temperature" = [10, 17.5]\\n')
@@ -256,8 +257,7 @@ def parse_spec(text: str, max_scans: int | None = None) -> SweepSpec:
         raise ValueError(f"seeds must be a non-empty list of non-negative integers, got {seeds!r}")
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds repeat: {seeds}")
-    n = data.get("max_scans") if max_scans is None else max_scans
-    datasets = [_dataset(e, n) for e in data.get("datasets", [])]
+    datasets = [_dataset(e, data.get("max_scans"), max_scans) for e in data.get("datasets", [])]
     if not datasets:
         raise ValueError("the sweep spec names no datasets")
     bases: list[tuple[str, str, dict[str, Any]]] = []  # (name, profile, changes)
@@ -600,8 +600,11 @@ def local_cluster(workers: int | None = None, dashboard_address: str | None = ":
     from distributed import LocalCluster
 
     n = workers if workers is not None else (os.cpu_count() or 1)
+    # without a dashboard the scheduler still serves /health and /metrics, by default on :8787, and warns
+    # when another cluster has that port: a random port then
+    http = {} if dashboard_address is not None else {"dashboard_address": "127.0.0.1:0"}
     return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, env=dict(WORKER_ENV),
-                        dashboard_address=dashboard_address, host="127.0.0.1")
+                        dashboard_address=dashboard_address, host="127.0.0.1", scheduler_kwargs=http)
 
 
 # --- the command line -----------------------------------------------------------------------------
