@@ -622,6 +622,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--dashboard", default=":8787", metavar="ADDRESS",
                      help="LocalCluster dashboard address (default :8787; 'none': off)")
     run.add_argument("--max-scans", type=int, default=None, help="override the spec's max_scans (a shorter sweep)")
+    run.add_argument("--datasets", nargs="+", default=None, metavar="NAME",
+                     help="run only these of the spec's data sets (their runs are the same runs as in the whole sweep)")
     run.add_argument("--retries", type=int, default=1, help="submit a failed run again this many times (default 1)")
     run.add_argument("--sim-dir", default=None, help="simulated data sets (default $PFSLAM_SIM_DIR)")
     run.add_argument("--data-dir", default=None, help="real data (default $PFSLAM_DATA_DIR)")
@@ -647,6 +649,11 @@ def main(args: argparse.Namespace) -> int:
         spec = load_spec(args.target, args.max_scans)
     except (KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as e:
         raise SystemExit(f"pfslam sweep {args.target}: {e}") from None
+    if args.datasets is not None:
+        unknown = sorted(set(args.datasets) - {d.name for d in spec.datasets})
+        if unknown:
+            raise SystemExit(f"pfslam sweep: --datasets {unknown} are not in the spec ({[d.name for d in spec.datasets]})")
+        spec = dataclasses.replace(spec, datasets=[d for d in spec.datasets if d.name in args.datasets])
     results = Path(args.out) if args.out is not None else Path("build") / "sweeps" / spec.name
     results.mkdir(parents=True, exist_ok=True)
     (results / "spec.toml").write_text(Path(args.target).read_text())
