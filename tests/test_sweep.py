@@ -256,3 +256,17 @@ def test_same_table_with_one_and_two_workers(tmp_path, two_workers):
     assert comparable(one) == comparable(two)
     hosts = {r["worker_pid"] for r in two.to_pylist()}
     assert len(hosts) <= 2
+
+
+def test_command_line_refuses_what_the_spec_does_not_have(tmp_path):
+    from pfslam.cli import main
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(room_spec())
+    with pytest.raises(SystemExit, match="not in the spec"):
+        main(["sweep", str(spec), "--datasets", "data_0", "--out", str(tmp_path / "r")])
+    spec.write_text('profiles = ["best"]\ndatasets = ["room"]\nbaseline = "nope"\n')
+    with pytest.raises(SystemExit, match="baseline 'nope'"):
+        main(["sweep", str(spec)])
+    with pytest.raises(SystemExit, match="give the results folder"):
+        main(["sweep", "summary"])
