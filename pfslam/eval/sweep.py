@@ -54,6 +54,7 @@ import sys
 import time
 import tomllib
 import traceback
+import uuid
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -72,7 +73,7 @@ PARAM_PREFIX = "param."
 """Columns of the changed settings: ``param.<dotted path>``."""
 
 #: Columns that differ between two executions of the same run (left out when comparing tables).
-TIMING_COLUMNS = ("wall_s", "cpu_s", "worker_host", "worker_pid", "finished_at", "attempts")
+TIMING_COLUMNS = ("wall_s", "cpu_s", "load_s", "worker_host", "worker_pid", "finished_at", "attempts")
 
 #: The room log's default length (scans) when a spec does not give ``max_scans``.
 ROOM_SCANS = 400
@@ -308,7 +309,7 @@ def load_spec(path: str | os.PathLike[str], max_scans: int | None = None) -> Swe
 
 @functools.lru_cache(maxsize=1)
 def code_version() -> dict[str, str | None]:
-    """``pfslam_version`` and ``git_commit`` (with ``-dirty`` when the tree has changes) of this process."""
+    """``pfslam_version`` and ``git_commit`` (``-dirty`` when tracked files have changes), read once per process (at its first run)."""
     from .. import __version__
 
     here = Path(__file__).resolve().parent
@@ -367,32 +368,35 @@ def execute_run(task: Mapping[str, Any]) -> dict[str, Any]:
     -------
     dict
         The metrics (``ate_rmse_m`` and ``map_f1`` on simulated sets, ``ate_rmse_m`` on the room log, the
-        relation summary on logs with relations), ``scans``, ``wall_s``, ``cpu_s``, ``worker_host``,
+        relation summary on logs with relations), ``scans``, ``wall_s`` and ``cpu_s`` (the run alone),
+        ``load_s`` (reading the data set; 0 when the worker had it already), ``worker_host``,
         ``worker_pid``, ``pfslam_version``, ``git_commit``.
     """
     from ..config import SlamConfig
     from .ablation import score_relations, score_simulated
 
+    version = code_version()  # the code this process runs (before anything can change the work tree)
     ds = task["dataset"]
     cfg = SlamConfig.from_dict(task["config"])
-    cpu0, wall0 = time.process_time(), time.perf_counter()
+    wall0 = time.perf_counter()
     log, truth = _load(ds["kind"], ds["name"], ds["max_scans"], ds["log"], ds["relations"], task["sim_dir"], task["data_dir"])
+    load_s = time.perf_counter() - wall0
     if ds["kind"] == "simulated":
         scores = score_simulated(log, truth, cfg)
     elif ds["kind"] == "room":
         from ..slam import run
         from .metrics import ate_rmse
 
+        cpu0, wall1 = time.process_time(), time.perf_counter()
         result = run(log, cfg)
-        scores = {"ate_rmse_m": ate_rmse(result.pose, truth)}
+        scores = {"ate_rmse_m": ate_rmse(result.pose, truth), "wall_s": time.perf_counter() - wall1,
+                  "cpu_s": time.process_time() - cpu0}
     else:
         scores = score_relations(log, truth, cfg)
     scores.pop("result", None)
-    scores.pop("wall_s", None)
-    scores.pop("cpu_s", None)
     metrics = {k: (float(v) if isinstance(v, float) else v) for k, v in scores.items()}
-    return {**metrics, "scans": len(log), "wall_s": time.perf_counter() - wall0, "cpu_s": time.process_time() - cpu0,
-            "worker_host": socket.gethostname(), "worker_pid": os.getpid(), **code_version()}
+    return {**metrics, "scans": len(log), "load_s": load_s, "worker_host": socket.gethostname(), "worker_pid": os.getpid(),
+            **version}
 
 
 def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -447,7 +451,7 @@ def write_part(results: str | os.PathLike[str], row: Mapping[str, Any]) -> Path:
     parts = Path(results) / PARTS
     parts.mkdir(parents=True, exist_ok=True)
     types = {"max_scans": pa.int64(), "error": pa.string(), "worker_pid": pa.int64(), "scans": pa.int64(),
-             "wall_s": pa.float64(), "cpu_s": pa.float64(), "worker_host": pa.string(), "pfslam_version": pa.string(),
+             "wall_s": pa.float64(), "cpu_s": pa.float64(), "load_s": pa.float64(), "worker_host": pa.string(), "pfslam_version": pa.string(),
              "git_commit": pa.string()}  # fmt: skip
     fields = []
     for k, v in row.items():
@@ -548,9 +552,10 @@ def run_sweep(spec: SweepSpec, results: str | os.PathLike[str], client: Client, 
     out(f"sweep {spec.name}: {len(runs)} runs, {stats.skipped} already done, {len(todo)} to run on "
         f"{len(client.scheduler_info().get('workers', {}))} worker(s)")
     futures: dict[Any, tuple[Run, int]] = {}
+    token = uuid.uuid4().hex[:8]  # task keys of this invocation: two sweeps on one scheduler never share one
     ac = as_completed()
     for run in todo:
-        fut = client.submit(run_task, task_payload(run, sim, data), key=f"pfslam-run-{run.run_id}-1", pure=False)
+        fut = client.submit(run_task, task_payload(run, sim, data), key=f"pfslam-run-{run.run_id}-{token}-1", pure=False)
         futures[fut] = (run, 1)
         ac.add(fut)
     t0, finished = time.perf_counter(), 0
@@ -565,7 +570,8 @@ def run_sweep(spec: SweepSpec, results: str | os.PathLike[str], client: Client, 
         if error is not None and attempt <= retries:
             stats.retried += 1
             out(f"  retry {run.label()}: {error.splitlines()[0]}")
-            again = client.submit(run_task, task_payload(run, sim, data), key=f"pfslam-run-{run.run_id}-{attempt + 1}", pure=False)
+            again = client.submit(run_task, task_payload(run, sim, data), key=f"pfslam-run-{run.run_id}-{token}-{attempt + 1}",
+                                  pure=False)
             futures[again] = (run, attempt + 1)
             ac.add(again)
             fut.release()
