@@ -10,6 +10,8 @@ Sub-commands::
     pfslam bench    [--out DIR]
     pfslam evaluate --relations FILE --trajectory FILE.tum
     pfslam data     check DIR | fetch DIR
+    pfslam sweep    SPEC.toml [--out RESULTS] [--workers N | --scheduler ADDRESS] [--max-scans N]
+    pfslam sweep    summary RESULTS [--baseline NAME] [--metrics ...]
 
 Errors for people: an input or usage error (:class:`pfslam.errors.InputError`, a file that is missing
 or unreadable) is one line on stderr, ``pfslam: error: ...``, with exit status 2 (as argparse's own
@@ -35,6 +37,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("pfslam.eval.bench", "measure the update kernel and end-to-end speed"),
     "evaluate": ("pfslam.eval.evaluate", "score a TUM trajectory against benchmark relations"),
     "data": ("pfslam.registry", "check or fetch the real data files pfslam uses (registry with sha256, origin, citation)"),
+    "sweep": ("pfslam.eval.sweep", "run configurations x seeds x data sets on Dask (SPEC.toml), or summarise one (summary RESULTS)"),
 }
 
 #: Exceptions that are the user's input, not a bug: printed as one line, exit status 2.
