@@ -17,6 +17,7 @@ parts:
       - file: _generated/08_benchmark
       - file: _generated/09_ablations
       - file: _generated/10_texture
+      - file: _generated/11_seeds
   - caption: Report
     chapters:
       - file: _generated/report/index
