@@ -240,7 +240,7 @@ def test_failing_task_is_recorded_and_the_rest_finish(tmp_path, two_workers):
     assert (stats.ok, stats.failed, stats.retried) == (4, 4, 4)
     rows = sw.read_results(tmp_path).to_pylist()
     assert sorted(r["status"] for r in rows) == ["error"] * 4 + ["ok"] * 4
-    assert all("FileNotFoundError" in r["error"] and r["attempts"] == 2 for r in rows if r["status"] == "error")
+    assert all("no such file" in r["error"] and r["attempts"] == 2 for r in rows if r["status"] == "error")  # open_log: InputError
 
 
 @pytest.mark.slow
