@@ -183,3 +183,52 @@ def test_bad_arguments() -> None:
         m.resample(np.array([0, 2]))
     with pytest.raises(ValueError):
         m.write(np.zeros((2, 3)), [0, 0], [[1.0, 0.0]], [[1.0, 0.0]], owner=[1, 1])
+
+
+def occupied_cells(hits: np.ndarray, misses: np.ndarray, ratio: float) -> np.ndarray:
+    return ((hits >= 1) & (hits >= ratio * (hits + misses))).astype(np.int64)
+
+
+def test_a_cell_seen_through_leaves_the_field_and_comes_back() -> None:
+    m = TiledMaps(1, resolution_m=1.0, tile_cells=4, sigma_m=1.0, max_dist_m=2.5, half_width_m=8.0,
+                  min_hit_ratio=0.5)
+    origin, person, wall = np.array([0.5, 0.5]), np.array([[3.5, 0.5]]), np.array([[6.5, 0.5]])
+    m.write(np.zeros((1, 3)), origin, person, person)  # the person, once
+    m.write(np.zeros((1, 3)), origin, wall, wall)  # seen through once: 1 hit, 1 miss, still occupied
+    field, spec = m.dense(0, "field", crop=False)
+    hits, _ = m.dense(0, "hits", crop=False)
+    r, c = spec.world_to_cell(person[0])
+    assert field[r, c] == 0.0
+    m.write(np.zeros((1, 3)), origin, wall, wall)  # twice: 1 hit in 3, forgotten
+    hits, _ = m.dense(0, "hits", crop=False)
+    misses, _ = m.dense(0, "misses", crop=False)
+    field, _ = m.dense(0, "field", crop=False)
+    assert hits[r, c] == 1 and misses[r, c] == 2 and field[r, c] < 0
+    np.testing.assert_allclose(field, exact_field(occupied_cells(hits, misses, 0.5), 1.0, 1.0, 2.5), atol=1e-6)
+    for _ in range(2):  # back again
+        m.write(np.zeros((1, 3)), origin, person, person)
+    field, _ = m.dense(0, "field", crop=False)
+    assert field[r, c] == 0.0
+
+
+def test_random_writes_with_a_hit_ratio_keep_the_exact_field() -> None:
+    rng = np.random.default_rng(11)
+    n = 3
+    m = TiledMaps(n, resolution_m=0.1, tile_cells=4, sigma_m=0.1, max_dist_m=0.25, half_width_m=1.0, grow_m=0.5,
+                  min_hit_ratio=0.4)
+    walls = rng.uniform(-1.0, 1.0, size=(12, 2))
+    for step in range(40):
+        if rng.random() < 0.3:
+            m.resample(rng.integers(0, n, n))
+        else:
+            owner = rng.choice(n, size=rng.integers(1, n + 1), replace=False)
+            poses = np.c_[rng.normal(0.0, 0.05, (len(owner), 2)), rng.normal(0.0, 0.05, len(owner))]
+            pts = np.r_[walls[rng.choice(len(walls), 6)], rng.uniform(-0.8, 0.8, size=(2, 2))]  # walls and movers
+            m.write(poses, [0.0, 0.0], pts, pts, owner=owner)
+        check_refcounts(m)
+        for i in range(n):
+            hits = m.dense(i, "hits", crop=False)[0].astype(np.int64)
+            misses = m.dense(i, "misses", crop=False)[0].astype(np.int64)
+            field = m.dense(i, "field", crop=False)[0]
+            np.testing.assert_allclose(field, exact_field(occupied_cells(hits, misses, 0.4), 0.1, 0.1, 0.25),
+                                       atol=1e-5, err_msg=str(step))

@@ -24,10 +24,16 @@ Layers of a tile (what the RBPF's matcher and its output need):
 * ``misses`` — beams that crossed the cell (Bresenham between cell indices, the end cell excluded,
   as :func:`pfslam.frontend.hitmiss.trace_misses`; every beam counts, so a cell crossed by two beams of one scan
   counts two misses);
-* ``field`` — the likelihood field of the cells hit at least once: ``−½ (min(d, d_max) / σ)²``, ``d``
-  the exact Euclidean distance between cell centres to the nearest hit cell. It is kept up to date by
-  the write: when a cell is hit for the first time, the disc of radius ``d_max`` around it takes the
-  maximum of its value and the new point's (:func:`splat_offsets`). Unknown tiles read the floor
+* ``field`` — the likelihood field of the occupied cells: ``−½ (min(d, d_max) / σ)²``, ``d`` the exact
+  Euclidean distance between cell centres to the nearest occupied cell. A cell is occupied once hit,
+  and, with ``min_hit_ratio`` set, while ``hits ≥ min_hit_ratio · (hits + misses)``: a person walking
+  by is hit a few times, then seen through by the beams that reach the wall behind, and leaves the
+  field (as :meth:`pfslam.frontend.hitmiss.HitMissCounts.occupied`, with counts per end point and per
+  beam instead of per scan). The field is kept up to date by the write: when a cell becomes occupied,
+  the disc of radius ``d_max`` around it takes the maximum of its value and the new point's
+  (:func:`splat_offsets`); when a cell stops being occupied, the cells of its disc whose value it set
+  take their nearest occupied cell's (the disc's offsets are sorted nearest first, so the search stops
+  at the first occupied cell it finds). Unknown tiles read the floor
   ``−½ (d_max / σ)²``. Reading it with bilinear interpolation between cell centres gives the same
   numbers as :func:`pfslam.frontend.scanmatch.scan_log_likelihood` on the dense field.
 """
@@ -113,9 +119,47 @@ def _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, flo
     return t
 
 
+@numba.njit(cache=True, inline="always")
+def _occupied(h, m, ratio):  # pragma: no cover - compiled
+    # hit at least once and in at least `ratio` of the beams that reached the cell (ratio 0: hit once)
+    return h >= 1 and h >= ratio * (h + m)
+
+
+@numba.njit(cache=True)
+def _refield(tables, i, field, hits, misses, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc, sp_val,
+             ratio):  # pragma: no cover - compiled
+    # cell (r, c) stopped being occupied: every cell of its disc whose value came from it takes the value
+    # of its nearest occupied cell (the offsets are sorted nearest first: the first found is the max)
+    _, n_tr, n_tc = tables.shape
+    mask = (1 << shift) - 1
+    rows = n_tr << shift
+    cols = n_tc << shift
+    for s in range(sp_dr.shape[0]):
+        qr = r + sp_dr[s]
+        qc = c + sp_dc[s]
+        if not (0 <= qr < rows and 0 <= qc < cols):
+            continue
+        tq = tables[i, qr >> shift, qc >> shift]
+        if tq < 0 or field[tq, qr & mask, qc & mask] > sp_val[s]:
+            continue  # a nearer occupied cell sets this value: unchanged
+        v = floor
+        for s2 in range(sp_dr.shape[0]):
+            orr = qr + sp_dr[s2]
+            oc = qc + sp_dc[s2]
+            if 0 <= orr < rows and 0 <= oc < cols:
+                to = tables[i, orr >> shift, oc >> shift]
+                if to >= 0 and _occupied(np.int64(hits[to, orr & mask, oc & mask]),
+                                         np.int64(misses[to, orr & mask, oc & mask]), ratio):
+                    v = sp_val[s2]
+                    break
+        if field[tq, qr & mask, qc & mask] != v:
+            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, refcount, free, state, floor)
+            field[tq, qr & mask, qc & mask] = v
+
+
 @numba.njit(cache=True)
 def _write(tables, field, hits, misses, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
-           hit_c, sp_dr, sp_dc, sp_val):  # pragma: no cover - compiled
+           hit_c, sp_dr, sp_dc, sp_val, ratio):  # pragma: no cover - compiled
     _, n_tr, n_tc = tables.shape
     mask = (1 << shift) - 1
     rows = n_tr << shift
@@ -148,6 +192,11 @@ def _write(tables, field, hits, misses, refcount, free, state, floor, shift, own
                     m = misses[lt, r & mask, c & mask]
                     if m < 65535:
                         misses[lt, r & mask, c & mask] = m + 1
+                        h0 = np.int64(hits[lt, r & mask, c & mask])
+                        if ratio > 0 and h0 > 0 and _occupied(h0, np.int64(m), ratio) and not _occupied(
+                                h0, np.int64(m) + 1, ratio):  # seen through often enough: forgotten
+                            _refield(tables, i, field, hits, misses, refcount, free, state, floor, shift, r, c,
+                                     sp_dr, sp_dc, sp_val, ratio)
                 e2 = 2 * err
                 if e2 > -dr:
                     err -= dr
@@ -164,7 +213,9 @@ def _write(tables, field, hits, misses, refcount, free, state, floor, shift, own
             hv = hits[t, r & mask, c & mask]
             if hv < 65535:
                 hits[t, r & mask, c & mask] = hv + 1
-            if hv == 0:  # a new hit cell: the field takes the max with its disc
+            mv = np.int64(misses[t, r & mask, c & mask])
+            if not _occupied(np.int64(hv), mv, ratio) and _occupied(np.int64(hv) + 1, mv, ratio):
+                # a newly occupied cell: the field takes the max with its disc
                 ltr = -1
                 ltc = -1
                 for s in range(sp_dr.shape[0]):
@@ -348,6 +399,11 @@ class TiledMaps:
         The first table covers at least ``±half_width_m`` around the origin (it grows as needed).
     grow_m : float
         Growth adds at least this much (whole tiles) on the side that needs it.
+    min_hit_ratio : float or None
+        The field's cells: those hit at least once and, when set, in at least this fraction of the
+        beams that reached them (hits / (hits + misses)); a cell that falls below is forgotten (its
+        disc's field recomputed from the nearest occupied cells), one that rises again is put back.
+        ``None``: every cell ever hit. Misses count only where the writes trace them (``ends_body_m``).
 
     Examples
     --------
@@ -360,13 +416,18 @@ class TiledMaps:
     """
 
     def __init__(self, n_maps: int, resolution_m: float = 0.05, tile_cells: int = 32, sigma_m: float = 0.05,
-                 max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0) -> None:
+                 max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0,
+                 min_hit_ratio: float | None = None) -> None:
         if n_maps < 1:
             raise ValueError(f"TiledMaps: n_maps must be at least 1, got {n_maps}")
         if tile_cells < 2 or tile_cells & (tile_cells - 1):
             raise ValueError(f"TiledMaps: tile_cells must be a power of two >= 2, got {tile_cells}")
         if not (resolution_m > 0 and sigma_m > 0 and max_dist_m > 0 and half_width_m > 0 and grow_m > 0):
             raise ValueError("TiledMaps: resolution_m, sigma_m, max_dist_m, half_width_m and grow_m must be positive")
+        if min_hit_ratio is not None and not (0.0 < min_hit_ratio <= 1.0):
+            raise ValueError(f"TiledMaps: min_hit_ratio must be in (0, 1] or None, got {min_hit_ratio}")
+        self.min_hit_ratio = min_hit_ratio
+        self._ratio = 0.0 if min_hit_ratio is None else float(min_hit_ratio)
         self.n = int(n_maps)
         self.resolution_m = float(resolution_m)
         self.tile_cells = int(tile_cells)
@@ -494,7 +555,7 @@ class TiledMaps:
                np.float32(self.floor), self.shift, own, np.ascontiguousarray(cells[:, 0, :]),
                np.ascontiguousarray(cells[:, 1 : 1 + v, 0]), np.ascontiguousarray(cells[:, 1 : 1 + v, 1]),
                np.ascontiguousarray(cells[:, 1 + v :, 0]), np.ascontiguousarray(cells[:, 1 + v :, 1]),
-               self._sp_dr, self._sp_dc, self._sp_val)  # fmt: skip
+               self._sp_dr, self._sp_dc, self._sp_val, self._ratio)  # fmt: skip
 
     # -- resample -------------------------------------------------------------------------------------
 
