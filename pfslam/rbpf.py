@@ -6,8 +6,9 @@ copy-on-write between particles that descend from one ancestor). One update, onc
 ``angularUpdate``)::
 
     predict   x'_i = x_i ⊕ u                       u: odometry since the last update (body frame)
-    search    an exhaustive window around the heaviest particle's start, on its map; half of the
-              particles (the heaviest among them) take its correction (a mixture proposal)
+    search    an exhaustive window around the heaviest particle's start, on its map, scored by the
+              posterior (sensor model + motion prior); half of the particles (the heaviest among
+              them) take its correction (a mixture proposal)
     propose   match the scan against map i from x'_i (own map, own start):
               "optimum":  x_i ← hill-climb optimum from x'_i ⊕ e_i, e_i ~ N(0, Σ_u)   (GMapping)
               "gaussian": sample x_i ~ N(μ_i, Σ_i) of the likelihood × motion prior around the optimum,
@@ -17,7 +18,8 @@ copy-on-write between particles that descend from one ancestor). One update, onc
     resample  when N_eff < resample_threshold · N (selective resampling), ancestry kept
 
 **Sensor model (no temperature).** An end point ``z_j`` placed at ``x`` has log-likelihood
-``ℓ_j = −½ (min(d_j, d_max) / σ)²`` (``d_j``: distance to the nearest cell hit in the particle's map;
+``ℓ_j = −½ (min(d_j, d_max) / σ)²`` (``d_j``: distance to the nearest occupied cell of the particle's
+map, a cell hit in at least ``min_hit_ratio`` of the beams that reached it;
 ``σ`` the end-point standard deviation; past ``d_max`` a point is a random measurement, the floor).
 Independent points would give ``log p(z | x, m) = Σ_j ℓ_j``. Neighbouring end points are not
 independent: they fall on the same stretch of wall, read the same map cells and share the pose error,
@@ -30,7 +32,13 @@ beams on a 10 m wall at ``L = 0.3`` m counts as about 33 measurements, not 180. 
 physical quantities (metres), the same for every log, with nothing fitted to make ``N_eff`` behave.
 
 The matcher climbs on the same field (``σ``, ``d_max``, stored in the tiles) with every end point
-(``match_spacing_m = 0``); its exhaustive window is scored on the decorrelated points.
+(``match_spacing_m = 0``); its exhaustive window is scored on the decorrelated points plus the motion
+prior :func:`motion_log_prior` (the same ``N(0, Σ_u)`` the particles are drawn from): the window's
+choice is the posterior's mode, not the likelihood's. Without the prior, on Intel (seed 1) the window
+took along-corridor jumps of 0.5–0.7 m for a gain of 5–10 in log-likelihood (all points scored no
+jump better), and the heaviest particle kept them (0.59 m against 0.04 m on the other seeds); the
+genuine corrections there gain hundreds (the odometry's yaw off by 0.1–0.2 rad while turning in
+place) and pay a prior of tens.
 
 **Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
 through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
@@ -122,8 +130,9 @@ class ProposalConfig:
         Its part proportional to the motion since the last update (metres per metre, radians per radian).
     search_xy_m, search_yaw_rad, search_xy_step_m, search_yaw_step_rad : float
         An exhaustive window around the heaviest particle's start on its own map, scored on the
-        decorrelated points of the sensor model; every particle is then shifted by the correction it
-        finds before climbing (0 half-widths: no window). On Intel, ±0.3 m / ±0.1 rad is not enough
+        decorrelated points of the sensor model plus the motion prior (:func:`motion_log_prior`);
+        the particles that take it are shifted by the correction it finds before climbing (0
+        half-widths: no window). On Intel, ±0.3 m / ±0.1 rad is not enough
         (one particle: 0.75 m against 0.046 m with ±0.6 m / ±0.2 rad).
     search_share : float
         The fraction of the particles (the heaviest always among them, the others drawn at random) that
@@ -201,8 +210,13 @@ class RbpfConfig:
     ground_height_m : float
         :func:`run_log`: end points lower than this above the ground are dropped (THOR).
     trace_misses : bool
-        Trace every beam into the maps' miss counts (free space). The matcher and the weights read only
-        the hits' field, so this only serves the output map; off, a write costs about half.
+        Trace every beam into the maps' miss counts (free space) even without ``min_hit_ratio`` (then
+        they only serve the output map; off, a write costs about half).
+    min_hit_ratio : float or None
+        The field (matcher and weights) keeps only the cells hit in at least this fraction of the
+        beams that reached them (:class:`pfslam.maps.TiledMaps`): people walking by are forgotten once
+        seen through. Needs the misses, so every beam is traced. ``None``: every cell ever hit.
+        0.3 is the one-particle ``benchmark`` profile's value (per scan there, per beam here).
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -218,6 +232,7 @@ class RbpfConfig:
     no_return_clear_m: float = 4.0
     ground_height_m: float = 0.1
     trace_misses: bool = False
+    min_hit_ratio: float | None = 0.3
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -230,6 +245,8 @@ class RbpfConfig:
             raise ValueError(f"RbpfConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}")
         if self.resampler not in RESAMPLERS:
             raise ValueError(f"RbpfConfig.resampler must be one of {sorted(RESAMPLERS)}, got {self.resampler!r}")
+        if self.min_hit_ratio is not None and not (0.0 < self.min_hit_ratio <= 1.0):
+            raise ValueError(f"RbpfConfig.min_hit_ratio must be in (0, 1] or None, got {self.min_hit_ratio}")
         if self.tile_cells < 2 or self.tile_cells & (self.tile_cells - 1):
             raise ValueError(f"RbpfConfig.tile_cells must be a power of two >= 2, got {self.tile_cells}")
 
@@ -258,6 +275,34 @@ def decorrelated_points(points_body_m: ArrayLike, spacing_m: float) -> F64:
     key = np.floor(p / spacing_m).astype(np.int64)
     _, first = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_index=True)
     out: F64 = p[np.sort(first)]
+    return out
+
+
+def motion_log_prior(error_body: ArrayLike, sigma: ArrayLike) -> F64:
+    """The motion model's log-density (up to a constant) of a pose error from the odometry's prediction.
+
+    ``−½ Σ_d (e_d / σ_d)²``, ``e`` the body-frame error ``[dx_m, dy_m, dyaw_rad]`` (the yaw wrapped to
+    (−π, π]) and ``σ`` the motion noise of the update (:class:`ProposalConfig`); a zero ``σ_d`` is
+    taken as 1e-9 (that axis pinned, not a division by zero).
+
+    Parameters
+    ----------
+    error_body : (..., 3) array_like of float
+    sigma : (3,) array_like of float
+
+    Returns
+    -------
+    (...) ndarray of float64
+
+    Examples
+    --------
+    >>> motion_log_prior([[0.0, 0.0, 0.0], [0.1, 0.0, 2 * np.pi]], [0.1, 0.1, 0.01]).tolist()
+    [-0.0, -0.5]
+    """
+    e = np.asarray(error_body, dtype=np.float64)
+    e = np.concatenate([e[..., :2], np.angle(np.exp(1j * e[..., 2:3]))], axis=-1)
+    sg = np.maximum(np.asarray(sigma, dtype=np.float64).reshape(3), 1e-9)
+    out: F64 = -0.5 * np.sum((e / sg) ** 2, axis=-1)
     return out
 
 
@@ -308,7 +353,8 @@ class Rbpf:
         n = config.particles
         s = config.sensor
         self.maps = TiledMaps(n, config.resolution_m, config.tile_cells, s.sigma_m, s.max_dist_m,
-                              half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m)
+                              half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m,
+                              min_hit_ratio=config.min_hit_ratio)
         self.poses: F64 = np.zeros((n, 3))  # at the last update
         self.log_w: F64 = np.full(n, -math.log(n))
         self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame
@@ -372,7 +418,7 @@ class Rbpf:
         cfg = self.config
         pts = np.asarray(points_body_m, dtype=np.float64).reshape(-1, 2)
         ends = pts if ends_body_m is None else np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
-        if not cfg.trace_misses:
+        if not (cfg.trace_misses or cfg.min_hit_ratio is not None):
             ends = ends[:0]
         origin = np.asarray(origin_body_m, dtype=np.float64).reshape(2)
         self.moved = se2_compose(self.moved, np.asarray(odom_increment_body, dtype=np.float64).reshape(3))
@@ -440,7 +486,9 @@ class Rbpf:
             start = se2_compose(pred, self.rng.normal(0.0, 1.0, size=(n, 3)) * sig)
         if self._offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
-            s = self.maps.score(start[b] + self._offsets, weight_pts, owner=np.full(len(self._offsets), b))
+            cand = start[b] + self._offsets
+            s = self.maps.score(cand, weight_pts, owner=np.full(len(self._offsets), b))
+            s = s + motion_log_prior(se2_relative(pred[b], cand), sig)  # the posterior, not the likelihood
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
@@ -461,8 +509,7 @@ class Rbpf:
         cand = opt[:, None, :] + g[None]  # (N, K, 3)
         k = len(g)
         ll = self.maps.score(cand.reshape(-1, 3), weight_pts, owner=np.repeat(np.arange(n), k)).reshape(n, k)
-        e = se2_relative(pred[:, None, :], cand)  # motion prior: the body-frame error from the prediction
-        prior = -0.5 * np.sum((e / np.maximum(sig, 1e-9)) ** 2, axis=-1)
+        prior = motion_log_prior(se2_relative(pred[:, None, :], cand), sig)
         lt = ll + prior
         m = lt.max(axis=1, keepdims=True)
         tau = np.exp(lt - m)

@@ -26,6 +26,8 @@ def configured(changes: list[str], particles: int) -> RbpfConfig:
         parts = key.split(".")
         v: object = value if not value.replace(".", "", 1).replace("-", "", 1).replace("e", "", 1).isdigit() else (
             float(value) if any(ch in value for ch in ".e") else int(value))
+        if value == "None":
+            v = None
         if len(parts) == 1:
             cfg = replace(cfg, **{parts[0]: v})  # type: ignore[arg-type]
         else:

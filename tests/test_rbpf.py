@@ -124,3 +124,29 @@ def test_mit_csail_prefix(freiburg_dir: Path) -> None:
     err = relation_errors(log.stamps_s, res.pose, read_relations(freiburg_dir / "mit-csail.relations")).summary()
     assert err["relations_used"] > 50
     assert err["relations_trans_mean_m"] < 0.08  # odometry alone: 1.68 m over the whole log
+
+
+def test_motion_log_prior_wraps_the_yaw_and_pins_zero_sigma() -> None:
+    from pfslam.rbpf import motion_log_prior
+
+    e = np.array([[0.0, 0.0, 2 * np.pi - 0.01], [0.2, -0.1, 0.0]])
+    np.testing.assert_allclose(motion_log_prior(e, [0.1, 0.1, 0.01]), [-0.5, -2.5], atol=1e-9)
+    assert motion_log_prior([[1e-3, 0.0, 0.0]], [0.0, 0.1, 0.1])[0] < -1e10  # a zero sigma pins its axis
+    assert motion_log_prior(np.zeros((2, 4, 3)), [0.1, 0.1, 0.1]).shape == (2, 4)
+
+
+def test_the_window_takes_the_posterior_mode_not_the_likelihood_mode() -> None:
+    # posts every 0.5 m along a corridor wall, mapped from -2 to 3 m; the second scan sees them from
+    # -1.5 to 3.5 m: at the true pose the post at 3.5 m fits nowhere, one period (0.5 m) back every post
+    # fits. The likelihood alone takes the jump; the odometry (0.25 m, sigma ~ 0.05 m) rules it out.
+    def posts(xs: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.c_[np.full(5, x), 1.0 + np.linspace(-0.04, 0.04, 5)] for x in xs])
+
+    cfg = RbpfConfig(particles=1, min_hit_ratio=None,
+                     proposal=ProposalConfig(search_xy_m=0.5, search_yaw_rad=0.0, climb_max_iters=0))
+    f = Rbpf(cfg, np.random.default_rng(0))
+    f.update(posts(np.arange(-2.0, 3.01, 0.5)), np.zeros(2), np.zeros(3))
+    seen = posts(np.arange(-1.5, 3.51, 0.5)) - [0.25, 0.0]
+    step = f.update(seen, np.zeros(2), np.array([0.25, 0.0, 0.0]))
+    assert step.updated
+    assert abs(step.pose[0] - 0.25) < 0.06, step.pose  # not -0.25
