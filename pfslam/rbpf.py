@@ -215,8 +215,12 @@ class RbpfConfig:
     min_hit_ratio : float or None
         The field (matcher and weights) keeps only the cells hit in at least this fraction of the
         beams that reached them (:class:`pfslam.maps.TiledMaps`): people walking by are forgotten once
-        seen through. Needs the misses, so every beam is traced. ``None``: every cell ever hit.
-        0.3 is the one-particle ``benchmark`` profile's value (per scan there, per beam here).
+        seen through. Needs the misses, so every beam is traced. ``None``: every cell ever hit. A beam
+        counts no miss within ``sensor.sigma_m`` of its end (rounded up to whole cells): the end
+        point's own uncertainty, so that walls at grazing angles are not seen through.
+        Off by default: at 0.3 (the one-particle ``benchmark`` profile's value, per scan there, per
+        beam here) FR079 seed 0 gained (0.071 → 0.058 m) but Intel seed 1 broke (1.5 m; 1.9 m with
+        the miss margin), its short relations too: per beam, walls lose more than people.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -232,7 +236,7 @@ class RbpfConfig:
     no_return_clear_m: float = 4.0
     ground_height_m: float = 0.1
     trace_misses: bool = False
-    min_hit_ratio: float | None = 0.3
+    min_hit_ratio: float | None = None
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -354,7 +358,8 @@ class Rbpf:
         s = config.sensor
         self.maps = TiledMaps(n, config.resolution_m, config.tile_cells, s.sigma_m, s.max_dist_m,
                               half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m,
-                              min_hit_ratio=config.min_hit_ratio)
+                              min_hit_ratio=config.min_hit_ratio,
+                              miss_margin_cells=int(math.ceil(s.sigma_m / config.resolution_m - 1e-9)))
         self.poses: F64 = np.zeros((n, 3))  # at the last update
         self.log_w: F64 = np.full(n, -math.log(n))
         self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame

@@ -232,3 +232,15 @@ def test_random_writes_with_a_hit_ratio_keep_the_exact_field() -> None:
             field = m.dense(i, "field", crop=False)[0]
             np.testing.assert_allclose(field, exact_field(occupied_cells(hits, misses, 0.4), 0.1, 0.1, 0.25),
                                        atol=1e-5, err_msg=str(step))
+
+
+def test_the_miss_margin_spares_the_cells_next_to_a_beams_end() -> None:
+    kw = dict(resolution_m=1.0, tile_cells=4, sigma_m=1.0, max_dist_m=1.5, half_width_m=8.0)
+    origin, end = np.array([-3.5, -2.5]), np.array([[2.5, 0.5]])
+    spec = TiledMaps(1, **kw).grid
+    want = trace_misses(spec, origin, end, end_margin_cells=1)
+    m = TiledMaps(1, **kw, miss_margin_cells=1)
+    m.write(np.zeros((1, 3)), origin, end, end)
+    misses, _ = m.dense(0, "misses", crop=False)
+    assert sorted(map(tuple, np.argwhere(misses > 0).tolist())) == sorted(map(tuple, want.tolist()))
+    assert len(want) < len(trace_misses(spec, origin, end))

@@ -159,7 +159,7 @@ def _refield(tables, i, field, hits, misses, refcount, free, state, floor, shift
 
 @numba.njit(cache=True)
 def _write(tables, field, hits, misses, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
-           hit_c, sp_dr, sp_dc, sp_val, ratio):  # pragma: no cover - compiled
+           hit_c, sp_dr, sp_dc, sp_val, ratio, margin):  # pragma: no cover - compiled
     _, n_tr, n_tc = tables.shape
     mask = (1 << shift) - 1
     rows = n_tr << shift
@@ -182,7 +182,8 @@ def _write(tables, field, hits, misses, refcount, free, state, floor, shift, own
             r = r0
             c = c0
             while r != r1 or c != c1:
-                if 0 <= r < rows and 0 <= c < cols:
+                near = abs(r - r1) <= margin and abs(c - c1) <= margin
+                if not near and 0 <= r < rows and 0 <= c < cols:
                     tr = r >> shift
                     tc = c >> shift
                     if tr != ltr or tc != ltc:
@@ -404,6 +405,10 @@ class TiledMaps:
         beams that reached them (hits / (hits + misses)); a cell that falls below is forgotten (its
         disc's field recomputed from the nearest occupied cells), one that rises again is put back.
         ``None``: every cell ever hit. Misses count only where the writes trace them (``ends_body_m``).
+    miss_margin_cells : int
+        A beam counts no miss within this many cells (in rows and in columns) of its end cell (as
+        :class:`pfslam.frontend.hitmiss.HitMissCounts`): a wall seen at a grazing angle is not seen
+        through by the beams that end on it a cell or two farther.
 
     Examples
     --------
@@ -417,7 +422,7 @@ class TiledMaps:
 
     def __init__(self, n_maps: int, resolution_m: float = 0.05, tile_cells: int = 32, sigma_m: float = 0.05,
                  max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0,
-                 min_hit_ratio: float | None = None) -> None:
+                 min_hit_ratio: float | None = None, miss_margin_cells: int = 0) -> None:
         if n_maps < 1:
             raise ValueError(f"TiledMaps: n_maps must be at least 1, got {n_maps}")
         if tile_cells < 2 or tile_cells & (tile_cells - 1):
@@ -426,7 +431,10 @@ class TiledMaps:
             raise ValueError("TiledMaps: resolution_m, sigma_m, max_dist_m, half_width_m and grow_m must be positive")
         if min_hit_ratio is not None and not (0.0 < min_hit_ratio <= 1.0):
             raise ValueError(f"TiledMaps: min_hit_ratio must be in (0, 1] or None, got {min_hit_ratio}")
+        if miss_margin_cells < 0:
+            raise ValueError(f"TiledMaps: miss_margin_cells must be >= 0, got {miss_margin_cells}")
         self.min_hit_ratio = min_hit_ratio
+        self.miss_margin_cells = int(miss_margin_cells)
         self._ratio = 0.0 if min_hit_ratio is None else float(min_hit_ratio)
         self.n = int(n_maps)
         self.resolution_m = float(resolution_m)
@@ -555,7 +563,7 @@ class TiledMaps:
                np.float32(self.floor), self.shift, own, np.ascontiguousarray(cells[:, 0, :]),
                np.ascontiguousarray(cells[:, 1 : 1 + v, 0]), np.ascontiguousarray(cells[:, 1 : 1 + v, 1]),
                np.ascontiguousarray(cells[:, 1 + v :, 0]), np.ascontiguousarray(cells[:, 1 + v :, 1]),
-               self._sp_dr, self._sp_dc, self._sp_val, self._ratio)  # fmt: skip
+               self._sp_dr, self._sp_dc, self._sp_val, self._ratio, self.miss_margin_cells)  # fmt: skip
 
     # -- resample -------------------------------------------------------------------------------------
 
