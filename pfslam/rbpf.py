@@ -145,6 +145,11 @@ class ProposalConfig:
     climb_halvings, climb_max_iters : int
     gaussian_xy_m, gaussian_yaw_rad : float
         The sampling grid of ``mode="gaussian"``.
+    odometry_outlier_rate : float
+        The window's motion prior (:func:`robust_motion_log_prior`): the probability that an update's
+        odometry is off by anything within the window (wheel slip, a bump, a stamp glitch) rather than
+        by ``N(0, Σ_u)``. It caps what a large correction pays (about 12 in log-likelihood on
+        the default window), so a loop closure or a real slip that fits far better still wins.
     """
 
     mode: str = "optimum"
@@ -162,10 +167,13 @@ class ProposalConfig:
     climb_max_iters: int = 40
     gaussian_xy_m: float = 0.02
     gaussian_yaw_rad: float = 0.01
+    odometry_outlier_rate: float = 0.01
 
     def __post_init__(self) -> None:
         if self.mode not in ("optimum", "gaussian"):
             raise ValueError(f"ProposalConfig.mode must be 'optimum' or 'gaussian', got {self.mode!r}")
+        if not (0.0 < self.odometry_outlier_rate < 1.0):
+            raise ValueError(f"ProposalConfig.odometry_outlier_rate must be in (0, 1), got {self.odometry_outlier_rate}")
         if not (0.0 < self.search_share <= 1.0):
             raise ValueError(f"ProposalConfig.search_share must be in (0, 1], got {self.search_share}")
         _non_negative(self, "noise_xy_m", "noise_yaw_rad", "noise_per_motion", "search_xy_m", "search_yaw_rad",
@@ -310,6 +318,35 @@ def motion_log_prior(error_body: ArrayLike, sigma: ArrayLike) -> F64:
     return out
 
 
+def robust_motion_log_prior(error_body: ArrayLike, sigma: ArrayLike, outlier_rate: float, volume: float) -> F64:
+    """:func:`motion_log_prior` mixed with a uniform density over the search window (heavy tails).
+
+    ``log((1 − ε) exp(ℓ) + ε · c)`` with ``ℓ`` the Gaussian term of :func:`motion_log_prior` and
+    ``c = (2π)^{3/2} σ_x σ_y σ_yaw / volume`` the uniform density relative to the Gaussian's peak; so a
+    small error costs what the Gaussian says and a large one at most ``−log(ε c)``.
+
+    Parameters
+    ----------
+    error_body : (..., 3) array_like of float
+    sigma : (3,) array_like of float
+    outlier_rate : float
+        ``ε`` in (0, 1).
+    volume : float
+        The window's volume (m² rad).
+
+    Examples
+    --------
+    >>> p = robust_motion_log_prior([[0.0, 0, 0], [0.1, 0, 0], [5.0, 0, 0]], [0.05, 0.05, 0.02], 0.01, 0.6)
+    >>> bool(p[0] > p[1] > p[2]), round(float(p[1]), 2), round(float(p[2]), 1)   # 5 m: capped
+    (True, -2.01, -11.2)
+    """
+    sg = np.maximum(np.asarray(sigma, dtype=np.float64).reshape(3), 1e-9)
+    g = motion_log_prior(error_body, sg)
+    log_c = 1.5 * math.log(2 * math.pi) + float(np.sum(np.log(sg))) - math.log(volume)
+    out: F64 = np.logaddexp(math.log1p(-outlier_rate) + g, math.log(outlier_rate) + log_c)
+    return out
+
+
 @dataclass(frozen=True)
 class RbpfStep:
     """What one :meth:`Rbpf.update` did.
@@ -366,6 +403,8 @@ class Rbpf:
         self.best = 0
         self._resample = RESAMPLERS[config.resampler]
         self._offsets = config.proposal.search_offsets
+        pc = config.proposal
+        self._window_volume = (2 * pc.search_xy_m + pc.search_xy_step_m) ** 2 * (2 * pc.search_yaw_rad + pc.search_yaw_step_rad)
         self._hist_pose: list[F64] = []
         self._hist_parent: list[I64] = []
         self.neff: list[float] = []
@@ -493,7 +532,8 @@ class Rbpf:
             b = self.best
             cand = start[b] + self._offsets
             s = self.maps.score(cand, weight_pts, owner=np.full(len(self._offsets), b))
-            s = s + motion_log_prior(se2_relative(pred[b], cand), sig)  # the posterior, not the likelihood
+            s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
+                                            self._window_volume)  # the posterior, not the likelihood
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()

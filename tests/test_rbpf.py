@@ -30,6 +30,8 @@ def _ate(pose: np.ndarray, true: np.ndarray) -> float:
         (SensorModelConfig, {"correlation_m": -1.0}),
         (ProposalConfig, {"mode": "temperature"}),
         (ProposalConfig, {"climb_xy_step_m": 0.0}),
+        (ProposalConfig, {"odometry_outlier_rate": 0.0}),
+        (RbpfConfig, {"min_hit_ratio": 0.0}),
         (RbpfConfig, {"particles": 0}),
         (RbpfConfig, {"resample_threshold": 1.5}),
         (RbpfConfig, {"tile_cells": 48}),
@@ -136,17 +138,22 @@ def test_motion_log_prior_wraps_the_yaw_and_pins_zero_sigma() -> None:
 
 
 def test_the_window_takes_the_posterior_mode_not_the_likelihood_mode() -> None:
-    # posts every 0.5 m along a corridor wall, mapped from -2 to 3 m; the second scan sees them from
-    # -1.5 to 3.5 m: at the true pose the post at 3.5 m fits nowhere, one period (0.5 m) back every post
-    # fits. The likelihood alone takes the jump; the odometry (0.25 m, sigma ~ 0.05 m) rules it out.
+    # posts every 0.5 m along a corridor wall, mapped from -2 to 3 m and one at 3.35 m; the second scan
+    # sees them from -1.5 to 3.5 m: at the true pose its post at 3.5 m is 0.15 m from the nearest (a
+    # loss of 4.5), one period (0.5 m) back every post fits. The likelihood alone takes the jump; the
+    # odometry (0.25 m, sigma ~ 0.05 m) rules it out: the prior's cap (~11) exceeds the gain.
     def posts(xs: np.ndarray) -> np.ndarray:
         return np.concatenate([np.c_[np.full(5, x), 1.0 + np.linspace(-0.04, 0.04, 5)] for x in xs])
 
-    cfg = RbpfConfig(particles=1, min_hit_ratio=None,
-                     proposal=ProposalConfig(search_xy_m=0.5, search_yaw_rad=0.0, climb_max_iters=0))
-    f = Rbpf(cfg, np.random.default_rng(0))
-    f.update(posts(np.arange(-2.0, 3.01, 0.5)), np.zeros(2), np.zeros(3))
-    seen = posts(np.arange(-1.5, 3.51, 0.5)) - [0.25, 0.0]
-    step = f.update(seen, np.zeros(2), np.array([0.25, 0.0, 0.0]))
-    assert step.updated
-    assert abs(step.pose[0] - 0.25) < 0.06, step.pose  # not -0.25
+    def second_pose(cfg: RbpfConfig) -> float:
+        f = Rbpf(cfg, np.random.default_rng(0))
+        f.update(posts(np.r_[np.arange(-2.0, 3.01, 0.5), 3.35]), np.zeros(2), np.zeros(3))
+        step = f.update(posts(np.arange(-1.5, 3.51, 0.5)) - [0.25, 0.0], np.zeros(2), np.array([0.25, 0.0, 0.0]))
+        assert step.updated
+        return float(step.pose[0])
+
+    pc = ProposalConfig(search_xy_m=0.5, search_yaw_rad=0.0, climb_max_iters=0)
+    assert abs(second_pose(RbpfConfig(particles=1, proposal=pc)) - 0.25) < 0.06  # not -0.25
+    # a near-certain outlier rate flattens the prior: the likelihood's jump
+    pc = ProposalConfig(search_xy_m=0.5, search_yaw_rad=0.0, climb_max_iters=0, odometry_outlier_rate=0.999999)
+    assert abs(second_pose(RbpfConfig(particles=1, proposal=pc)) + 0.25) < 0.06
