@@ -32,13 +32,19 @@ beams on a 10 m wall at ``L = 0.3`` m counts as about 33 measurements, not 180. 
 physical quantities (metres), the same for every log, with nothing fitted to make ``N_eff`` behave.
 
 The matcher climbs on the same field (``σ``, ``d_max``, stored in the tiles) with every end point
-(``match_spacing_m = 0``); its exhaustive window is scored on the decorrelated points plus the motion
-prior :func:`motion_log_prior` (the same ``N(0, Σ_u)`` the particles are drawn from): the window's
-choice is the posterior's mode, not the likelihood's. Without the prior, on Intel (seed 1) the window
-took along-corridor jumps of 0.5–0.7 m for a gain of 5–10 in log-likelihood (all points scored no
-jump better), and the heaviest particle kept them (0.59 m against 0.04 m on the other seeds); the
-genuine corrections there gain hundreds (the odometry's yaw off by 0.1–0.2 rad while turning in
-place) and pay a prior of tens.
+(``match_spacing_m = 0``); its exhaustive window is scored on the decorrelated points plus a motion
+prior with heavy tails (:func:`robust_motion_log_prior`: the ``N(0, Σ_u)`` the particles are drawn from,
+mixed with a uniform over the window at ``odometry_outlier_rate``): the window's choice is the
+posterior's mode, not the likelihood's. A correction pays what the Gaussian says when small and at
+most ~11 when large, so along-corridor ties (the window took 0.5–0.7 m jumps on Intel for gains of
+5–10 in log-likelihood where all the points preferred none) stay put, while the genuine corrections
+(the odometry's yaw off by 0.1–0.2 rad while turning in place, gains of hundreds) and loop closures
+still win. A plain Gaussian prior vetoed Intel's last loop (seed 0: 0.12 m against 0.04 m).
+
+**Known limit.** On Intel one seed in three still breaks (0.56–0.59 m: seed 1 before the prior, seed
+0 with it), each time the same way: short relations fine (0.036 m), the loop closed around
+t ≈ 1800–2200 s left off, so the long relations ending there and after are 1–3 m out. Whether a
+particle that closes it survives is a matter of chance: the particles' diversity, not the window.
 
 **Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
 through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
@@ -227,8 +233,9 @@ class RbpfConfig:
         counts no miss within ``sensor.sigma_m`` of its end (rounded up to whole cells): the end
         point's own uncertainty, so that walls at grazing angles are not seen through.
         Off by default: at 0.3 (the one-particle ``benchmark`` profile's value, per scan there, per
-        beam here) FR079 seed 0 gained (0.071 → 0.058 m) but Intel seed 1 broke (1.5 m; 1.9 m with
-        the miss margin), its short relations too: per beam, walls lose more than people.
+        beam here; measured with the window's plain Gaussian prior) FR079 seed 0 gained (0.071 →
+        0.058 m) but Intel seed 1 broke (1.5 m; 1.9 m with the miss margin), its short relations
+        too (0.075 m): per beam, walls lose more than people. Not measured with the heavy tails.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
