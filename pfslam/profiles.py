@@ -77,7 +77,7 @@ BENCHMARK = SCANMATCH.with_({
 # the Rao-Blackwellized filter (issue 10, first round): 30 particles, each matched against its own map
 # (copy-on-write tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of
 # wall), selective resampling below N/2; not the default yet: Intel breaks on one seed in three
-# (0.59 m) and FR079 stays at 0.069 m (the benchmark profile: 0.061)
+# (0.56-0.59 m: a loop that does not close) and FR079 stays at 0.070 m (the benchmark profile: 0.061)
 RBPF = SlamConfig(
     particles=30,
     scan=ScanConfig(max_hit_range_m=15.0),
