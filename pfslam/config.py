@@ -39,6 +39,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
+from .checks import at_least_one, non_negative, one_of, optional_positive, positive
 from .mapping import LOG4
 from .motion import noise_vector
 from .rbpf import ProposalConfig as RbpfProposalConfig
@@ -48,39 +49,6 @@ from .resample import RESAMPLERS
 NoiseSpec = float | tuple[float, float, float]
 SearchSpec = tuple[float, int, float, int]
 C = TypeVar("C")
-
-
-def _positive(owner: object, *names: str) -> None:
-    for name in names:
-        v = getattr(owner, name)
-        if not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
-            raise ValueError(f"{type(owner).__name__}.{name} must be positive and finite, got {v!r}")
-
-
-def _non_negative(owner: object, *names: str) -> None:
-    for name in names:
-        v = getattr(owner, name)
-        if not (isinstance(v, (int, float)) and v >= 0 and math.isfinite(v)):
-            raise ValueError(f"{type(owner).__name__}.{name} must be non-negative and finite, got {v!r}")
-
-
-def _optional_positive(owner: object, *names: str) -> None:
-    for name in names:
-        if getattr(owner, name) is not None:
-            _positive(owner, name)
-
-
-def _one_of(owner: object, name: str, choices: Any) -> None:
-    v = getattr(owner, name)
-    if v not in choices:
-        raise ValueError(f"{type(owner).__name__}.{name} must be one of {sorted(choices)}, got {v!r}")
-
-
-def _at_least_one(owner: object, *names: str) -> None:
-    for name in names:
-        v = getattr(owner, name)
-        if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-            raise ValueError(f"{type(owner).__name__}.{name} must be an integer of at least 1, got {v!r}")
 
 
 # --- the study's steps -------------------------------------------------------------------------
@@ -115,10 +83,10 @@ class ScanConfig:
     ground_height_m: float = 0.1
 
     def __post_init__(self) -> None:
-        _optional_positive(self, "range_max_m", "max_hit_range_m")
+        optional_positive(self, "range_max_m", "max_hit_range_m")
         if self.range_min_m is not None:
-            _non_negative(self, "range_min_m")
-        _non_negative(self, "no_return_clear_m")
+            non_negative(self, "range_min_m")
+        non_negative(self, "no_return_clear_m")
         if not math.isfinite(self.ground_height_m):
             raise ValueError(f"ScanConfig.ground_height_m must be finite, got {self.ground_height_m!r}")
 
@@ -182,8 +150,8 @@ class MotionConfig:
     noise_at: str = "scan"
 
     def __post_init__(self) -> None:
-        _one_of(self, "model", ("additive", "se2"))
-        _one_of(self, "noise_at", ("scan", "update"))
+        one_of(self, "model", ("additive", "se2"))
+        one_of(self, "noise_at", ("scan", "update"))
         if self.noise_at == "update" and self.model != "se2":
             raise ValueError("MotionConfig.noise_at='update' needs model='se2' (the accumulated motion is in the body frame)")
 
@@ -208,10 +176,10 @@ class GatingConfig:
     turn_rad: float | None = None
 
     def __post_init__(self) -> None:
-        _at_least_one(self, "every_scans")
+        at_least_one(self, "every_scans")
         for name in ("travel_m", "turn_rad"):
             if getattr(self, name) is not None:
-                _non_negative(self, name)
+                non_negative(self, name)
 
     @property
     def by_motion(self) -> bool:
@@ -253,14 +221,14 @@ class MapConfig:
     sticky: float | None = None
 
     def __post_init__(self) -> None:
-        _positive(self, "resolution_m", "half_width_m", "chunk_m", "logodds_step")
-        _non_negative(self, "margin_m")
+        positive(self, "resolution_m", "half_width_m", "chunk_m", "logodds_step")
+        non_negative(self, "margin_m")
         if not (self.logodds_min < 0 < self.logodds_max):
             raise ValueError(f"MapConfig needs logodds_min < 0 < logodds_max, got {self.logodds_min}, {self.logodds_max}")
         if not (self.logodds_min <= self.occupied_threshold < self.logodds_max):
             raise ValueError(f"MapConfig.occupied_threshold {self.occupied_threshold} must lie in [logodds_min, logodds_max)")
         if self.free_step is not None:
-            _non_negative(self, "free_step")
+            non_negative(self, "free_step")
 
 
 @dataclass(frozen=True)
@@ -284,8 +252,8 @@ class WeightingConfig:
     search: SearchSpec | None = None
 
     def __post_init__(self) -> None:
-        _positive(self, "temperature")
-        _at_least_one(self, "beam_stride")
+        positive(self, "temperature")
+        at_least_one(self, "beam_stride")
         if self.search is not None and len(self.search) != 4:
             raise ValueError("WeightingConfig.search must be (xy_step_m, xy_half, yaw_step_rad, yaw_half) or None")
 
@@ -305,7 +273,7 @@ class ResampleConfig:
     threshold: float = 0.25
 
     def __post_init__(self) -> None:
-        _one_of(self, "method", RESAMPLERS)
+        one_of(self, "method", RESAMPLERS)
         if not (0.0 <= self.threshold <= 1.0):
             raise ValueError(f"ResampleConfig.threshold must be in [0, 1], got {self.threshold}")
 
@@ -323,7 +291,7 @@ class EstimateConfig:
     method: str = "heaviest"
 
     def __post_init__(self) -> None:
-        _one_of(self, "method", ("heaviest", "mean"))
+        one_of(self, "method", ("heaviest", "mean"))
 
 
 # --- the improved proposal ---------------------------------------------------------------------
@@ -361,15 +329,15 @@ class FieldConfig:
     keep_hits: int | None = None
 
     def __post_init__(self) -> None:
-        _one_of(self, "source", ("logodds", "hits"))
-        _positive(self, "sigma_m", "max_dist_m")
-        _non_negative(self, "miss_margin_m")
+        one_of(self, "source", ("logodds", "hits"))
+        positive(self, "sigma_m", "max_dist_m")
+        non_negative(self, "miss_margin_m")
         if self.min_hit_ratio is not None and not (0.0 < self.min_hit_ratio <= 1.0):
             raise ValueError(f"FieldConfig.min_hit_ratio must be in (0, 1] or None, got {self.min_hit_ratio}")
         if self.source != "hits" and (self.cleared_logodds is not None or self.min_hit_ratio is not None):
             raise ValueError("FieldConfig.cleared_logodds and min_hit_ratio need source='hits'")
         if self.keep_hits is not None:
-            _at_least_one(self, "keep_hits")
+            at_least_one(self, "keep_hits")
 
 
 @dataclass(frozen=True)
@@ -382,8 +350,8 @@ class WindowConfig:
     yaw_step_rad: float = 0.02
 
     def __post_init__(self) -> None:
-        _non_negative(self, "xy_m", "yaw_rad")
-        _positive(self, "xy_step_m", "yaw_step_rad")
+        non_negative(self, "xy_m", "yaw_rad")
+        positive(self, "xy_step_m", "yaw_step_rad")
 
 
 @dataclass(frozen=True)
@@ -396,7 +364,7 @@ class ClimbConfig:
     max_iters: int = 40
 
     def __post_init__(self) -> None:
-        _positive(self, "xy_step_m", "yaw_step_rad")
+        positive(self, "xy_step_m", "yaw_step_rad")
         for name in ("halvings", "max_iters"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 0):
@@ -426,7 +394,7 @@ class MatcherConfig:
     prior_yaw_rad: float | None = None
 
     def __post_init__(self) -> None:
-        _optional_positive(self, "prior_xy_m", "prior_yaw_rad")
+        optional_positive(self, "prior_xy_m", "prior_yaw_rad")
 
 
 @dataclass(frozen=True)
@@ -449,7 +417,7 @@ class ProposalConfig:
     matcher: MatcherConfig = field(default_factory=MatcherConfig)
 
     def __post_init__(self) -> None:
-        _one_of(self, "kind", ("motion", "scanmatch"))
+        one_of(self, "kind", ("motion", "scanmatch"))
 
 
 # --- the back end ------------------------------------------------------------------------------
@@ -465,8 +433,8 @@ class OdometryEdgeConfig:
     sigma_per_motion: float = 0.05
 
     def __post_init__(self) -> None:
-        _positive(self, "sigma_xy_m", "sigma_yaw_rad")
-        _non_negative(self, "sigma_per_motion")
+        positive(self, "sigma_xy_m", "sigma_yaw_rad")
+        non_negative(self, "sigma_per_motion")
 
 
 @dataclass(frozen=True)
@@ -500,8 +468,8 @@ class LoopMatcherConfig:
     climb: ClimbConfig = field(default_factory=ClimbConfig)
 
     def __post_init__(self) -> None:
-        _at_least_one(self, "points", "block")
-        _positive(self, "window_xy_m", "window_yaw_rad", "yaw_step_rad", "sigma_m", "field_max_m")
+        at_least_one(self, "points", "block")
+        positive(self, "window_xy_m", "window_yaw_rad", "yaw_step_rad", "sigma_m", "field_max_m")
         if not (0.0 <= self.min_score <= 1.0):
             raise ValueError(f"LoopMatcherConfig.min_score must be in [0, 1], got {self.min_score}")
 
@@ -548,10 +516,10 @@ class ConstraintBuilderConfig:
     consistency_yaw_rad: float = 0.02
 
     def __post_init__(self) -> None:
-        _at_least_one(self, "every", "max_candidates", "consistency_nodes")
-        _non_negative(self, "min_gap_nodes")
-        _positive(self, "max_dist_m", "edge_sigma_xy_m", "edge_sigma_yaw_rad", "consistency_xy_m", "consistency_yaw_rad")
-        _optional_positive(self, "gate_sigmas")
+        at_least_one(self, "every", "max_candidates", "consistency_nodes")
+        non_negative(self, "min_gap_nodes")
+        positive(self, "max_dist_m", "edge_sigma_xy_m", "edge_sigma_yaw_rad", "consistency_xy_m", "consistency_yaw_rad")
+        optional_positive(self, "gate_sigmas")
 
 
 @dataclass(frozen=True)
@@ -583,10 +551,10 @@ class OptimizationConfig:
     def __post_init__(self) -> None:
         from .backend.posegraph import ROBUST_KERNELS
 
-        _one_of(self, "kernel", ROBUST_KERNELS)
-        _positive(self, "kernel_scale", "prune_mahalanobis")
-        _non_negative(self, "trigger_mahalanobis")
-        _at_least_one(self, "optimize_every", "iterations")
+        one_of(self, "kernel", ROBUST_KERNELS)
+        positive(self, "kernel_scale", "prune_mahalanobis")
+        non_negative(self, "trigger_mahalanobis")
+        at_least_one(self, "optimize_every", "iterations")
 
 
 @dataclass(frozen=True)
@@ -616,7 +584,7 @@ class PoseGraphConfig:
     optimization: OptimizationConfig = field(default_factory=OptimizationConfig)
 
     def __post_init__(self) -> None:
-        _at_least_one(self, "submap_nodes")
+        at_least_one(self, "submap_nodes")
 
 
 @dataclass(frozen=True)
@@ -718,7 +686,7 @@ class SlamConfig:
     rbpf: RbpfSection = field(default_factory=RbpfSection)
 
     def __post_init__(self) -> None:
-        _at_least_one(self, "particles")
+        at_least_one(self, "particles")
         if self.seed is not None and not (isinstance(self.seed, int) and self.seed >= 0):
             raise ValueError(f"SlamConfig.seed must be a non-negative integer or None, got {self.seed!r}")
         for f in dataclasses.fields(self):

@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import non_negative, positive
 from .geometry import se2_compose, se2_relative
 from .grid import GridSpec
 from .likelihood import normalise_log_weights, weights_from_log
@@ -71,20 +72,6 @@ from .resample import RESAMPLERS
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
-
-
-def _positive(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not (v > 0 and math.isfinite(v)):
-            raise ValueError(f"{type(obj).__name__}.{name} must be positive and finite, got {v}")
-
-
-def _non_negative(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not (v >= 0 and math.isfinite(v)):
-            raise ValueError(f"{type(obj).__name__}.{name} must be non-negative and finite, got {v}")
 
 
 @dataclass(frozen=True)
@@ -114,8 +101,8 @@ class SensorModelConfig:
     match_spacing_m: float = 0.0
 
     def __post_init__(self) -> None:
-        _positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
-        _non_negative(self, "match_spacing_m")
+        positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
+        non_negative(self, "match_spacing_m")
 
 
 @dataclass(frozen=True)
@@ -182,9 +169,9 @@ class ProposalConfig:
             raise ValueError(f"ProposalConfig.odometry_outlier_rate must be in (0, 1), got {self.odometry_outlier_rate}")
         if not (0.0 < self.search_share <= 1.0):
             raise ValueError(f"ProposalConfig.search_share must be in (0, 1], got {self.search_share}")
-        _non_negative(self, "noise_xy_m", "noise_yaw_rad", "noise_per_motion", "search_xy_m", "search_yaw_rad",
+        non_negative(self, "noise_xy_m", "noise_yaw_rad", "noise_per_motion", "search_xy_m", "search_yaw_rad",
                       "climb_halvings", "climb_max_iters")
-        _positive(self, "search_xy_step_m", "search_yaw_step_rad", "climb_xy_step_m", "climb_yaw_step_rad",
+        positive(self, "search_xy_step_m", "search_yaw_step_rad", "climb_xy_step_m", "climb_yaw_step_rad",
                   "gaussian_xy_m", "gaussian_yaw_rad")
 
     @property
@@ -258,8 +245,8 @@ class RbpfConfig:
     def __post_init__(self) -> None:
         if self.particles < 1:
             raise ValueError(f"RbpfConfig.particles must be at least 1, got {self.particles}")
-        _non_negative(self, "update_travel_m", "update_turn_rad", "no_return_clear_m")
-        _positive(self, "resolution_m", "map_half_width_m")
+        non_negative(self, "update_travel_m", "update_turn_rad", "no_return_clear_m")
+        positive(self, "resolution_m", "map_half_width_m")
         if not (0.0 <= self.resample_threshold <= 1.0):
             raise ValueError(f"RbpfConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}")
         if self.resampler not in RESAMPLERS:
