@@ -214,3 +214,89 @@ def test_ros2_copies_of_mit_csail_are_the_same_log(freiburg_dir: Path, tmp_path:
         assert np.array_equal(ros2.odom_pose, ros1.odom_pose)
         assert ros2.robot == ros1.robot and (ros2.range_min_m, ros2.range_max_m) == (ros1.range_min_m, ros1.range_max_m)
         assert ros2.info["repairs"] == ros1.info["repairs"]
+
+
+@pytest.mark.realdata
+def test_a_cut_mcap_bag_yields_its_whole_records(freiburg_dir: Path, tmp_path: Path) -> None:
+    """A ROS 2 .mcap cut halfway (no footer, no summary) is read up to its last whole chunk, and says so."""
+    from rosbags.convert.converter import convert
+
+    from pfslam.logs import open_log
+
+    src = freiburg_dir / "mit-csail.orig.bag"
+    folder = tmp_path / "whole"
+    convert([src], folder, "mcap", 9, None, "file", None, None, [], [], [], [])
+    whole_file = next(folder.glob("*.mcap"))
+    data = whole_file.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
+    whole, part = open_log(folder), open_log(cut)
+    n = len(part)
+    assert 0.3 * len(whole) < n < 0.6 * len(whole)
+    assert part.info["repairs"]["scans_cut"] == 1
+    assert f"of {len(data) // 2}" in part.info["repairs"]["stopped_at"]
+    assert np.array_equal(part.stamps_s, whole.stamps_s[:n])
+    assert np.array_equal(part.ranges_m, whole.ranges_m[:n], equal_nan=True)
+    # odometry is whole up to the cut; the last few scans may be past the last whole odometry message
+    assert np.array_equal(part.odom_pose[: n - 10], whole.odom_pose[: n - 10])
+
+
+def test_a_cut_db3_bag_is_one_clear_error(tmp_path: Path) -> None:
+    from pfslam.errors import InputError
+    from pfslam.logs import open_log
+
+    db3 = tmp_path / "cut.db3"
+    db3.write_bytes(b"SQLite format 3\x00" + b"\x00" * 200)
+    with pytest.raises(InputError, match=r"cut.db3: cannot read the ROS 2 bag \(truncated or corrupt\?\)"):
+        open_log(db3)
+
+
+def test_a_file_with_mcap_suffix_that_is_not_mcap(tmp_path: Path) -> None:
+    from pfslam.errors import InputError
+    from pfslam.logs import open_log
+
+    bad = tmp_path / "x.mcap"
+    bad.write_bytes(b"not an mcap file at all")
+    with pytest.raises(InputError, match="x.mcap"):
+        open_log(bad)
+
+
+def _zstd_chunks(mcap: bytes) -> bytes:
+    """The same MCAP data section with every chunk's records compressed by zstd (footer dropped: a cut file)."""
+    import struct
+
+    from backports import zstd
+
+    out, pos = [mcap[:8]], 8
+    while pos + 9 <= len(mcap):
+        op, n = mcap[pos], struct.unpack_from("<Q", mcap, pos + 1)[0]
+        content = mcap[pos + 9 : pos + 9 + n]
+        if op == 0x06:
+            head = content[:28]
+            (clen,) = struct.unpack_from("<I", content, 28)
+            q = 32 + clen
+            (rlen,) = struct.unpack_from("<Q", content, q)
+            packed = zstd.compress(content[q + 8 : q + 8 + rlen])
+            content = head + struct.pack("<I", 4) + b"zstd" + struct.pack("<Q", len(packed)) + packed
+        elif op in (0x07, 0x08, 0x0A, 0x0B, 0x0C, 0x0D, 0x0E, 0x0F, 0x02):  # indexes, summary, footer: stale now
+            pos += 9 + n
+            continue
+        out.append(bytes([op]) + struct.pack("<Q", len(content)) + content)
+        pos += 9 + n
+    return b"".join(out)
+
+
+@pytest.mark.realdata
+def test_a_cut_mcap_with_zstd_chunks(freiburg_dir: Path, tmp_path: Path) -> None:
+    from rosbags.convert.converter import convert
+
+    from pfslam.logs import open_log
+
+    src = freiburg_dir / "mit-csail.orig.bag"
+    convert([src], tmp_path / "whole", "mcap", 9, None, "file", None, None, [], [], [], [])
+    whole = open_log(tmp_path / "whole")
+    zipped = _zstd_chunks(next((tmp_path / "whole").glob("*.mcap")).read_bytes())
+    (tmp_path / "z.mcap").write_bytes(zipped)
+    part = open_log(tmp_path / "z.mcap")  # no footer: read record by record, every chunk whole
+    assert np.array_equal(part.ranges_m, whole.ranges_m, equal_nan=True)
+    assert np.array_equal(part.odom_pose, whole.odom_pose)

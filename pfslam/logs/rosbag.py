@@ -28,7 +28,9 @@ millimetres, angles that look like degrees and a zero angle step are errors
 
 A ROS 1 bag cut short (a recording that was not closed, a partial download) has no index: its records
 are read in file order up to the last whole chunk, and ``info["warnings"]`` says where it stopped; when
-nothing usable is left it is one clear error. Other topics are not read; their message counts go to
+nothing usable is left it is one clear error. A ROS 2 ``.mcap`` cut short has no footer: its records are
+read the same way (:mod:`pfslam.logs.mcap_records`). A cut ``.db3`` is one clear error: SQLite refuses
+to open a database whose pages are missing, so no part of it can be trusted. Other topics are not read; their message counts go to
 ``info["skipped_topics"]``.
 
 "No return": the Freiburg bags store ``range_max = 80`` m and write no-return beams as 81.91 or 81.83 m, so
@@ -50,6 +52,7 @@ from ..errors import InputError
 from ..robot import PlanarLaser
 from .carmen import ANGLE_CONVENTIONS, flaser_angles, interpolate_odometry
 from .log import ScanLog
+from .mcap_records import McapRecords
 from .repair import (
     check_beam_angles,
     check_ranges_units,
@@ -164,7 +167,7 @@ def _read_ros1(path: Path, *options: Any) -> ScanLog:
 
 def _read_ros2(path: Path, *options: Any) -> ScanLog:
     from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
     try:
@@ -173,17 +176,39 @@ def _read_ros2(path: Path, *options: Any) -> ScanLog:
     except Exception as e:  # rosbags, sqlite3 and mcap raise their own errors for a cut or corrupt file
         if isinstance(e, FileNotFoundError):
             raise InputError(f"{path}: no such file") from e
-        raise InputError(f"{path}: cannot read the ROS 2 bag (truncated or corrupt?): {type(e).__name__}: {e}") from e
+        first_error = f"{type(e).__name__}: {e}"
+        mcap = _mcap_file(path)
+        if mcap is None:  # a cut .db3: SQLite cannot open it at all, so nothing of it is readable
+            raise InputError(f"{path}: cannot read the ROS 2 bag (truncated or corrupt?): {first_error}") from e
+        recovered = McapRecords(mcap)  # an .mcap cut short: read its whole records in file order
+        _register_schemas(store, recovered.connections)
+        stop = recovered.stopped_at or f"the end ({first_error})"
+        return _read(recovered, path, store.deserialize_cdr, store, "rosbag2", stop, *options)
     try:
-        missing: dict[str, Any] = {}
-        for c in reader.connections:
-            if c.msgtype not in store.types and c.msgdef.data and c.msgdef.format.name == "MSG":
-                missing.update(get_types_from_msg(c.msgdef.data, c.msgtype))
-        if missing:
-            store.register(missing)
+        _register_schemas(store, reader.connections)
         return _read(_Messages(reader, (Exception,)), path, store.deserialize_cdr, store, "rosbag2", None, *options)
     finally:
         reader.close()
+
+
+def _mcap_file(path: Path) -> Path | None:
+    """The ``.mcap`` storage file of a ROS 2 bag (the file itself, or the one in its folder), if any."""
+    if path.is_file():
+        return path if path.suffix == ".mcap" else None
+    files = sorted(path.glob("*.mcap")) if path.is_dir() else []
+    return files[0] if len(files) == 1 else None
+
+
+def _register_schemas(store: Any, connections: list[Any]) -> None:
+    """Register the message definitions (``.msg`` text) that a bag carries and ``store`` lacks."""
+    from rosbags.typesys import get_types_from_msg
+
+    missing: dict[str, Any] = {}
+    for c in connections:
+        if c.msgtype not in store.types and c.msgdef.data and c.msgdef.format.name == "MSG":
+            missing.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+    if missing:
+        store.register(missing)
 
 
 class _Messages:
