@@ -15,7 +15,7 @@ import nbformat
 import pytest
 import yaml
 
-from pfslam.report import driver as report, outputs
+from pfslam.report import captions, driver as report, numbers, outputs
 
 REPO = Path(__file__).resolve().parent.parent
 BOOK = REPO / "book"
@@ -77,7 +77,7 @@ def test_make_offline_strips_the_player_stylesheet_and_rejects_other_remote_load
         report.make_offline(path)
 
 
-def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
+def test_report_pages_gather_figures_and_metrics(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """One page per data set with its figures and metrics; a summary table across data sets."""
     import matplotlib.pyplot as plt
 
@@ -85,6 +85,7 @@ def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
     (repo / "book").mkdir(parents=True)
     (repo / "notebooks").mkdir()
     (repo / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: _generated/07_filter\n")
+    monkeypatch.setitem(captions.CAPTIONS, "07_filter", {"final_map": captions.Caption("The final map.")})
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# The full filter")])
     nb.metadata["pfslam"] = {"report_datasets": ["data_0", "data_1"]}
     nbformat.write(nb, repo / "notebooks" / "07_filter.ipynb")
@@ -99,11 +100,12 @@ def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
         runs[ds] = {"07_filter": run}
     report.write_report_pages(layout, runs)
     summary = (layout.generated / "report" / "index.md").read_text()
-    assert "## The full filter" in summary and "| [data_1](data/data_1.md) | — | 0.2 |" in summary
+    assert "## The full filter" in summary
+    assert numbers.check_page(layout.generated / "report" / "index.md") == []
     page = (layout.generated / "report" / "data" / "data_0.md").read_text()
     assert page.startswith("# data_0") and "```{figure} data_0/07_filter--final_map.png" in page
     assert (layout.generated / "report" / "data" / "data_0" / "07_filter--final_map.png").exists()
-    assert "| ate_rmse_m | 0.1 |" in page
+    assert "| ATE (m) | 0.100 |" in page
 
 
 def test_a_chapter_without_its_data_becomes_a_page_that_says_how_to_get_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -222,11 +222,23 @@ def test_an_execution_is_reused_only_for_the_same_sources(tmp_path: Path, monkey
     nbformat.write(nb, src)
     layout, chapter = report.Layout(REPO), report.Chapter.from_notebook(src)
     out, run = tmp_path / "x.ipynb", tmp_path / "x"
-    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_0"}, force=False)
-    assert not report._execute_cached(layout, chapter, out, run, {"dataset": "data_0"}, force=False)
-    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_1"}, force=False)  # other parameters
+
+    def job(dataset: str, reads: tuple[Path, ...] = ()) -> report.Job:
+        return report.Job(chapter, out, run, {"dataset": dataset}, dataset, reads)
+
+    assert report._execute_cached(layout, job("data_0"), force=False)
+    assert not report._execute_cached(layout, job("data_0"), force=False)
+    assert report._execute_cached(layout, job("data_1"), force=False)  # other parameters
     nb.cells.append(nbformat.v4.new_markdown_cell("changed"))
     nbformat.write(nb, src)
-    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_1"}, force=False)  # other source
-    assert report._execute_cached(layout, chapter, out, run, {"dataset": "data_1"}, force=True)
-    assert len(calls) == 4
+    assert report._execute_cached(layout, job("data_1"), force=False)  # other source
+    assert report._execute_cached(layout, job("data_1"), force=True)
+    # an execution that reads another's result is stale when that one was executed again
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "SOURCE_SHA256").write_text("a\n")
+    assert report._execute_cached(layout, job("data_1", (other,)), force=False)
+    assert not report._execute_cached(layout, job("data_1", (other,)), force=False)
+    (other / "SOURCE_SHA256").write_text("b\n")
+    assert report._execute_cached(layout, job("data_1", (other,)), force=False)
+    assert len(calls) == 6

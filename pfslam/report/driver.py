@@ -24,6 +24,9 @@ A chapter says where it belongs in notebook metadata (``metadata.pfslam``, all o
     {"report_datasets": ["data_0", "data_1"],   # executed once per data set for the report pages
      "report_variants": {"n1200": {"particles": 1200},    # optional: once per data set and variant,
                          "n2000": {"particles": 2000}},   # with these parameters besides `dataset`
+     "report_reads": {"filter_run": "07_full_filter--best-n2000"},  # optional: the parameter gets the
+                                                # folder of that report run on the same data set, which
+                                                # is executed first (its saved result is read, not redone)
      "requires_data": "freiburg"}               # a folder under $PFSLAM_DATA_DIR; without it the
                                                 # chapter is replaced by a page saying how to get it
 
@@ -189,6 +192,7 @@ class Chapter:
     requires_data: str | None = None
     title: str = ""
     report_variants: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    report_reads: Mapping[str, str] = field(default_factory=dict)
 
     def report_runs(self) -> list[tuple[str, str, dict[str, Any]]]:
         """``(dataset, run name, parameters)`` of every report execution, in order.
@@ -219,6 +223,11 @@ class Chapter:
         ):
             raise ValueError(f"{path}: metadata.pfslam.report_variants must map names to parameter objects "
                              f"(without 'dataset'), got {variants!r}")
+        reads = meta.get("report_reads", {})
+        if not isinstance(reads, dict) or not all(isinstance(k, str) and k.isidentifier() and isinstance(v, str) and _NAME.match(v)
+                                                  for k, v in reads.items()):
+            raise ValueError(f"{path}: metadata.pfslam.report_reads must map parameter names to run names "
+                             f"(another chapter's report run on the same data set), got {reads!r}")
         title = path.stem
         for cell in nb.get("cells", []):
             if cell.get("cell_type") == "markdown":
@@ -227,7 +236,7 @@ class Chapter:
                 if m:
                     title = m.group(1).strip()
                     break
-        return cls(path.stem, path, tuple(datasets), requires, title, variants)
+        return cls(path.stem, path, tuple(datasets), requires, title, variants, reads)
 
 
 def toc_chapters(book_dir: str | os.PathLike[str]) -> list[str]:
@@ -424,18 +433,16 @@ def make_offline(notebook: str | os.PathLike[str]) -> int:
     return removed
 
 
-def _execute_cached(layout: Layout, chapter: Chapter, out: Path, run_dir: Path,
-                    parameters: Mapping[str, Any] | None, force: bool, env: Mapping[str, str] | None = None) -> bool:
-    """Execute unless ``run_dir`` was executed from exactly these sources (:func:`source_digest`).
+def _execute_cached(layout: Layout, job: Job, force: bool, env: Mapping[str, str] | None = None) -> bool:
+    """Execute ``job`` unless it is fresh (:func:`is_fresh`); whether it executed.
 
-    Returns whether it executed. The digest is written after a successful execution only.
+    The digest is written after a successful execution only.
     """
-    digest = source_digest(layout, chapter, parameters)
-    stamp = run_dir / "SOURCE_SHA256"
-    if not force and out.exists() and stamp.exists() and stamp.read_text().strip() == digest:
+    if not force and is_fresh(layout, job):
         return False
-    execute(chapter, out, run_dir, parameters=parameters, env=env)
-    stamp.write_text(digest + "\n")
+    digest = job_digest(layout, job)
+    execute(job.chapter, job.out, job.run_dir, parameters=job.parameters, env=env)
+    (job.run_dir / "SOURCE_SHA256").write_text(digest + "\n")
     return True
 
 
@@ -448,6 +455,29 @@ class Job:
     run_dir: Path
     parameters: Mapping[str, Any] | None = None
     label: str = ""
+    reads: tuple[Path, ...] = ()
+    """Run folders of other executions this one reads: executed first, and part of its freshness."""
+
+
+def job_digest(layout: Layout, job: Job) -> str:
+    """:func:`source_digest` of a job, with the stamps of the executions it reads (a rerun of one of
+    them makes this one stale too)."""
+    import hashlib
+
+    digest = source_digest(layout, job.chapter, job.parameters)
+    if not job.reads:
+        return digest
+    h = hashlib.sha256(digest.encode())
+    for d in job.reads:
+        stamp = d / "SOURCE_SHA256"
+        h.update(str(d).encode() + b"\0" + (stamp.read_bytes() if stamp.exists() else b"missing"))
+    return h.hexdigest()
+
+
+def is_fresh(layout: Layout, job: Job) -> bool:
+    """Whether ``job`` was executed from exactly the current sources (and what it reads)."""
+    stamp = job.run_dir / "SOURCE_SHA256"
+    return job.out.exists() and stamp.exists() and stamp.read_text().strip() == job_digest(layout, job)
 
 
 def book_jobs(layout: Layout, log: Any = print) -> list[Job]:
@@ -486,15 +516,35 @@ def _same_as_book(chapter: Chapter, parameters: Mapping[str, Any], defaults: Map
     return all(k in defaults and defaults[k] == v and type(defaults[k]) is type(v) for k, v in parameters.items())
 
 
-def _resolved_report_runs(layout: Layout) -> Iterator[tuple[Chapter, str, str, dict[str, Any], bool]]:
-    """``(chapter, dataset, run name, parameters, same as the book's execution)`` of every report run."""
+def _resolved_report_runs(layout: Layout) -> list[tuple[Chapter, str, str, dict[str, Any], bool, tuple[Path, ...]]]:
+    """``(chapter, dataset, run name, parameters, same as the book's execution, folders it reads)`` of every
+    report run.
+
+    A chapter's ``report_reads`` become parameters: the folder of the named run on the same data set.
+    """
+    runs = []
     for name in toc_chapters(layout.book):
         chapter = layout.chapter(name)
         if _missing_data(chapter) is not None:
             continue
         defaults = default_parameters(chapter)
         for dataset, run_name, parameters in chapter.report_runs():
-            yield chapter, dataset, run_name, parameters, _same_as_book(chapter, parameters, defaults)
+            runs.append((chapter, dataset, run_name, parameters, defaults))
+    folders: dict[tuple[str, str], Path] = {}
+    for chapter, dataset, run_name, parameters, defaults in runs:
+        same = _same_as_book(chapter, parameters, defaults) and not chapter.report_reads
+        folders[dataset, run_name] = layout.executed / (chapter.name if same else f"report/{dataset}/{run_name}")
+    out = []
+    for chapter, dataset, run_name, parameters, defaults in runs:
+        reads = []
+        for param, other in chapter.report_reads.items():
+            if (dataset, other) not in folders:
+                raise ValueError(f"{chapter.source}: report_reads names {other!r}, which is no report run on {dataset}")
+            reads.append(folders[dataset, other])
+            parameters = {**parameters, param: str(folders[dataset, other])}
+        same = _same_as_book(chapter, parameters, defaults) and not reads
+        out.append((chapter, dataset, run_name, parameters, same, tuple(reads)))
+    return out
 
 
 def report_jobs(layout: Layout) -> list[Job]:
@@ -504,11 +554,20 @@ def report_jobs(layout: Layout) -> list[Job]:
     it gets no job of its own (:func:`report_runs` points at the book's execution instead).
     """
     jobs = []
-    for chapter, dataset, run_name, parameters, same in _resolved_report_runs(layout):
+    for chapter, dataset, run_name, parameters, same, reads in _resolved_report_runs(layout):
         if not same:
             root = layout.executed / "report" / dataset
-            jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}"))
+            jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}", reads))
     return jobs
+
+
+def report_is_fresh(layout: Layout) -> bool:
+    """Whether every report execution exists and was made from exactly the current sources.
+
+    ``make book`` (and so ``make test``) then writes the report pages from them instead of dropping them.
+    """
+    jobs = report_jobs(layout)
+    return bool(jobs) and all(is_fresh(layout, j) for j in jobs)
 
 
 def default_workers() -> int:
@@ -516,15 +575,31 @@ def default_workers() -> int:
     return max(1, min(4, os.cpu_count() or 1))
 
 
-def _run_job(layout: Layout, job: Job, force: bool, env: Mapping[str, str] | None) -> float | None:
-    """Execute one job unless fresh; its wall time in seconds, or ``None`` when it was up to date."""
-    t0 = time.perf_counter()
-    if _execute_cached(layout, job.chapter, job.out, job.run_dir, job.parameters, force, env):
-        return time.perf_counter() - t0
+def _cpu_children_s() -> float:
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _run_job(layout: Layout, job: Job, force: bool, env: Mapping[str, str] | None) -> tuple[float, float] | None:
+    """Execute one job unless fresh; ``(wall s, kernel CPU s)``, or ``None`` when it was up to date.
+
+    The CPU time is that of the kernel (a child process of this one, counted once it has exited): on a
+    loaded machine it says what the execution costs, where the wall time says how busy the machine was.
+    """
+    t0, c0 = time.perf_counter(), _cpu_children_s()
+    if _execute_cached(layout, job, force, env):
+        return time.perf_counter() - t0, _cpu_children_s() - c0
     return None
 
 
-def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool = False, log: Any = print) -> dict[str, float]:
+TIMINGS_FILE = "timings.json"
+"""Beside the executions (``build/executed/``): wall and kernel CPU seconds of each one last executed."""
+
+
+def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool = False, log: Any = print,
+             cpu: dict[str, float] | None = None) -> dict[str, float]:
     """Execute ``jobs``, ``workers`` at a time; the wall time of each one executed, by label.
 
     With several workers each execution runs in its own process (papermill changes the current folder
@@ -533,30 +608,56 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
     through the serial parts (imports, plotting, the per-scan Python of the loop), where one two-thread
     kernel leaves a core idle. Results do not depend on the thread count (the parallel loops are over
     independent particles). Jobs run longest-first by a rule of thumb: chapters with report variants
-    (the full-filter, benchmark and ablation runs) before the rest. An error stops the run once the
-    executions already started have finished, and names the notebook.
+    (the full-filter, benchmark and ablation runs) before the rest; a job that reads another's folder
+    (:attr:`Job.reads`) starts once that one has finished. An error stops the run once the executions
+    already started have finished, and names the notebook. ``cpu``, when given, receives each executed
+    job's kernel CPU seconds by label.
     """
     order = sorted(range(len(jobs)), key=lambda i: (not jobs[i].chapter.report_variants or jobs[i].parameters is None, i))
+    by_dir = {jobs[i].run_dir: i for i in range(len(jobs))}
+    needs = {i: {by_dir[d] for d in jobs[i].reads if d in by_dir} for i in range(len(jobs))}
     times: dict[str, float] = {}
+    finished_ok: set[int] = set()
 
-    def done(job: Job, elapsed: float | None) -> None:
-        if elapsed is None:
+    def done(i: int, result: tuple[float, float] | None) -> None:
+        job = jobs[i]
+        finished_ok.add(i)
+        if result is None:
             log(f"[report] {job.label}: up to date (executed from the same sources)")
         else:
-            times[job.label] = elapsed
-            log(f"[report] executed {job.label} in {elapsed:.1f} s")
+            times[job.label] = result[0]
+            if cpu is not None:
+                cpu[job.label] = result[1]
+            log(f"[report] executed {job.label} in {result[0]:.1f} s (kernel CPU {result[1]:.1f} s)")
 
+    def ready(waiting: list[int]) -> list[int]:
+        return [i for i in waiting if needs[i] <= finished_ok]
+
+    waiting = list(order)
     if workers <= 1 or len(jobs) <= 1:
-        for i in order:
-            done(jobs[i], _run_job(layout, jobs[i], force, None))
+        while waiting:
+            now = ready(waiting)
+            if not now:
+                raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
+            waiting.remove(now[0])
+            done(now[0], _run_job(layout, jobs[now[0]], force, None))
         return times
     import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
     env = {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // workers))}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(_run_job, layout, jobs[i], force, env): jobs[i] for i in order}
+        futures: dict[Future[tuple[float, float] | None], int] = {}
+
+        def submit() -> None:
+            for i in ready(waiting):
+                waiting.remove(i)
+                futures[pool.submit(_run_job, layout, jobs[i], force, env)] = i
+
+        submit()
         pending = set(futures)
+        if waiting and not pending:
+            raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)  # log each one as it ends
             for f in finished:
@@ -567,9 +668,22 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
                 for f in pending:
                     f.cancel()
                 wait(pending)
-                job = futures[failed[0]]
+                job = jobs[futures[failed[0]]]
                 raise RuntimeError(f"executing {job.chapter.source} ({job.label}) into {job.out} failed") from failed[0].exception()
+            before = set(futures)
+            submit()
+            pending |= set(futures) - before
     return times
+
+
+def _write_timings(layout: Layout, times: Mapping[str, float], cpu: Mapping[str, float]) -> None:
+    """Merge this run's ``{label: {"wall_s", "cpu_s"}}`` into ``build/executed/timings.json``."""
+    path = layout.executed / TIMINGS_FILE
+    doc = json.loads(path.read_text()) if path.exists() else {}
+    for label, wall in times.items():
+        doc[label] = {"wall_s": round(wall, 2), "cpu_s": round(cpu.get(label, float("nan")), 2)}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(dict(sorted(doc.items())), indent=1) + "\n")
 
 
 def finish_book_chapters(layout: Layout, jobs: Sequence[Job]) -> None:
@@ -597,7 +711,7 @@ def report_runs(layout: Layout) -> dict[str, dict[str, Path]]:
     A run with the chapter's default parameters is the book's execution, ``build/executed/<chapter>``.
     """
     runs: dict[str, dict[str, Path]] = {}
-    for chapter, dataset, run_name, _, same in _resolved_report_runs(layout):
+    for chapter, dataset, run_name, _, same, _ in _resolved_report_runs(layout):
         runs.setdefault(dataset, {})[run_name] = layout.executed / (chapter.name if same else f"report/{dataset}/{run_name}")
     return runs
 
@@ -611,88 +725,65 @@ def execute_report(layout: Layout, log: Any = print, force: bool = False, worker
     return report_runs(layout)
 
 
+def report_pages_runs(layout: Layout, runs: Mapping[str, Mapping[str, Path]]) -> tuple[list[Any], dict[str, str]]:
+    """:class:`~pfslam.report.pages.Run` s of ``{dataset: {run name: report dir}}``, and the chapters' titles in book order.
+
+    Each run's parameters are its chapter's defaults with the run's variant over them.
+    """
+    from .pages import Run
+
+    chapters = {name: layout.chapter(name) for name in toc_chapters(layout.book)}
+    defaults = {name: default_parameters(c) for name, c in chapters.items()}
+    out = []
+    for name, chapter in chapters.items():  # book order, then the data sets' and variants' own
+        for ds, by_run in runs.items():
+            for run_name, d in by_run.items():
+                if _chapter_of(run_name) != name:
+                    continue
+                variant = run_name.partition("--")[2]
+                params = {**defaults[name], **dict(chapter.report_variants.get(variant, {})), "dataset": ds}
+                out.append(Run.load(name, chapter.title, ds, variant, params, d))
+    return out, {name: c.title for name, c in chapters.items()}
+
+
 def write_report_pages(layout: Layout, runs: Mapping[str, Mapping[str, Path]] | None) -> None:
     """Write ``_generated/report/index.md`` (summary) and one page per data set under ``data/``.
 
-    ``runs=None`` (``make book``) writes a summary that says the report was not run.
+    Each page is written with its ``.sources.json`` (:func:`pfslam.report.numbers.render_page`), so that
+    every number in its tables can be checked against the run it came from. ``runs=None`` (``make book``
+    without fresh report runs) writes a summary that says the report was not run.
     """
+    from .numbers import render_page
+    from .pages import dataset_page
+    from .summary import summary_page
+
     report = layout.generated / "report"
     if report.exists():
         shutil.rmtree(report)
     (report / "data").mkdir(parents=True)
-    lines = ["# Report", ""]
     if runs is None:
-        lines += ["This build ran every chapter on its default data set only. `make report` executes the",
-                  "chapters once per data set and fills this part of the book with one page per data set.", ""]
         (report / "data" / "not-run.md").write_text("# Data sets\n\nNot run in this build: use `make report`.\n")
-        (report / "index.md").write_text("\n".join(lines))
+        (report / "index.md").write_text(
+            "# Report\n\nThis build ran every chapter on its default data set only. `make report` executes the\n"
+            "chapters once per data set and fills this part of the book with one page per data set.\n")
         return
-    chapters = {name: layout.chapter(name) for name in toc_chapters(layout.book)}
-    lines += ["Every figure below was regenerated by executing the chapter notebooks with papermill on each",
-              "data set. The tables gather the metrics that the chapters recorded.", ""]
-    # summary: one table per chapter, a row per data set
-    for name, chapter in chapters.items():
-        rows = [(ds, run_name, {**load_metrics(d), **load_metrics(d, "measurements.json")}) for ds, by_run in runs.items() for run_name, d in by_run.items()
-                if _chapter_of(run_name) == name]
-        if not rows:
-            continue
-        keys = sorted({k for _, _, m in rows for k in m})
-        lines += [f"## {chapter.title}", ""]
-        summary = _SUMMARY_TABLES.get(name)
-        if summary is not None:
-            lines += summary({(ds, run_name.partition("--")[2]): m for ds, run_name, m in rows}, chapter)
-        elif keys:
-            lines += ["| data set | run | " + " | ".join(keys) + " |", "|---" * (len(keys) + 2) + "|"]
-            for ds, run_name, m in rows:
-                variant = run_name.partition("--")[2] or "—"
-                lines.append(f"| [{ds}](data/{ds}.md) | {variant} | " + " | ".join(_fmt(m.get(k)) for k in keys) + " |")
-            lines.append("")
-    missing = [c for c in chapters.values() if c.requires_data is not None and _missing_data(c) is not None]
-    for chapter in missing:
-        lines += [f"```{{admonition}} {chapter.title}: real data not found",
-                  f":class: warning\nPut the data at `{_missing_data(chapter)}` and run `make report DATA_DIR=/path/to/data`.\n```", ""]
-    (report / "index.md").write_text("\n".join(lines))
+    all_runs, titles = report_pages_runs(layout, runs)
+    chapters = [layout.chapter(name) for name in titles]
+    missing = [(c.title, str(_missing_data(c))) for c in chapters if c.requires_data is not None and _missing_data(c) is not None]
+    render_page(report / "index.md", summary_page(all_runs, titles, missing))
     if not runs:
         (report / "data" / "not-run.md").write_text("# Data sets\n\nNo chapter declares report data sets yet.\n")
-    for ds, chapter_dirs in runs.items():
-        page = [f"# {ds}", ""]
-        for name, run_dir in chapter_dirs.items():
-            variant = name.partition("--")[2]
-            page += [f"## {chapters[_chapter_of(name)].title}" + (f" ({variant})" if variant else ""), ""]
-            figs = sorted((run_dir / "figures").glob("*.png"))
+    for ds in runs:
+        blocks, copies = dataset_page(ds, all_runs, titles, ds)
+        if copies:
             (report / "data" / ds).mkdir(exist_ok=True)
-            for png in figs:
-                target = report / "data" / ds / f"{name}--{png.name}"
-                shutil.copy2(png, target)
-                page += [f"```{{figure}} {ds}/{target.name}", f":alt: {png.stem}", "", f"{png.stem} ({name})", "```", ""]
-            metrics = {**load_metrics(run_dir), **load_metrics(run_dir, "measurements.json")}
-            if metrics:
-                page += ["| metric | value |", "|---|---|"] + [f"| {k} | {_fmt(v)} |" for k, v in metrics.items()] + [""]
-        (report / "data" / f"{ds}.md").write_text("\n".join(page))
-
-
-def _full_filter_summary(rows: Mapping[tuple[str, str], Mapping[str, float]], chapter: Chapter) -> list[str]:
-    from .summary import full_filter_tables
-
-    return full_filter_tables(rows, chapter.report_variants)
-
-
-def _benchmark_summary(rows: Mapping[tuple[str, str], Mapping[str, float]], chapter: Chapter) -> list[str]:
-    from .summary import benchmark_table
-
-    return benchmark_table(rows)
-
-
-# chapters whose runs get a table of their own on the summary page (the others: one generic table)
-_SUMMARY_TABLES = {"07_full_filter": _full_filter_summary, "08_benchmark": _benchmark_summary}
+        for png, name in copies:
+            shutil.copy2(png, report / "data" / ds / name)
+        render_page(report / "data" / f"{ds}.md", blocks)
 
 
 def _chapter_of(run_name: str) -> str:
     return run_name.partition("--")[0]
-
-
-def _fmt(v: float | None) -> str:
-    return "—" if v is None else f"{v:.4g}"
 
 
 def build_html(layout: Layout) -> None:
@@ -733,20 +824,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     report = report_jobs(layout) if args.what == "report" else []
     log(f"[report] {len(jobs) + len(report)} executions, {args.jobs} at a time")
     # one pool for the book's chapters and the report's executions, so that both cores stay busy
-    times = run_jobs(layout, jobs + report, args.jobs, force, log)
+    cpu: dict[str, float] = {}
+    times = run_jobs(layout, jobs + report, args.jobs, force, log, cpu)
     finish_book_chapters(layout, jobs)
+    _write_timings(layout, times, cpu)
     if args.what == "references":
         for job in jobs:
             if job.label in times:
                 write_references(job.run_dir, layout.repo / "tests" / "references" / job.chapter.name)
                 print(f"[report] wrote tests/references/{job.chapter.name}")
         return 0
-    write_report_pages(layout, report_runs(layout) if args.what == "report" else None)
+    # `make book` (and `make test`, which builds the book) keeps the report's pages when its runs are fresh
+    with_report = args.what == "report" or report_is_fresh(layout)
+    if args.what != "report":
+        log(f"[report] report pages: {'kept (the report runs are fresh)' if with_report else 'not run (make report)'}")
+    write_report_pages(layout, report_runs(layout) if with_report else None)
     t1 = time.perf_counter()
     if args.what != "execute":
         build_html(layout)
     t2 = time.perf_counter()
-    print(f"[report] executed in {t1 - t0:.1f} s ({len(times)} notebooks, {args.jobs} at a time), "
+    print(f"[report] executed in {t1 - t0:.1f} s ({len(times)} notebooks, {args.jobs} at a time, "
+          f"kernel CPU {sum(cpu.values()):.1f} s), "
           f"built HTML in {t2 - t1:.1f} s: {layout.html / 'index.html'}")
     return 0
 

@@ -109,3 +109,40 @@ def load_metrics(out_dir: str | os.PathLike[str], file_name: str = "metrics.json
     if not isinstance(doc, dict):
         raise ValueError(f"{path}: expected a JSON object of name: number")
     return {str(k): float(v) for k, v in sorted(doc.items())}
+
+
+def save_arrays(name: str, out_dir: str | os.PathLike[str] | None = None, **arrays: Any) -> Path | None:
+    """Save a result that another report execution reads, as ``<out>/arrays/<name>.npz`` (no pickles).
+
+    Chapter 7 saves its trajectory this way so that chapter 10's report runs read it instead of running
+    the same filter again (``metadata.pfslam.report_reads``). Not compared with references. Returns
+    the file written, or ``None`` when there is no output folder.
+
+    >>> import tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> _ = save_arrays("trajectory", d, pose=[[0.0, 1.0, 2.0]], note="x")
+    >>> a = load_arrays(d, "trajectory"); a["pose"].shape, str(a["note"])
+    ((1, 3), 'x')
+    """
+    import numpy as np
+
+    _check_name(name)
+    root = Path(out_dir) if out_dir is not None else output_dir()
+    if root is None:
+        return None
+    path = root / "arrays" / f"{name}.npz"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    contents: dict[str, Any] = {k: np.asarray(v) for k, v in arrays.items()}
+    np.savez(path, **contents)
+    return path
+
+
+def load_arrays(run_dir: str | os.PathLike[str], name: str) -> dict[str, Any]:
+    """The arrays :func:`save_arrays` wrote as ``name`` in ``run_dir``; a clear error when absent."""
+    import numpy as np
+
+    path = Path(run_dir) / "arrays" / f"{name}.npz"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist: the run that saves {name!r} was not executed there")
+    with np.load(path, allow_pickle=False) as f:
+        return {k: f[k] for k in f.files}

@@ -1,111 +1,119 @@
-"""The report's summary tables, built from the runs' ``metrics.json`` and ``measurements.json``.
+"""The report's summary page: a table or two per chapter, every number read from the run it names.
 
-:func:`pfslam.report.driver.write_report_pages` calls these for the chapters whose runs deserve a table of
-their own: every full-filter run (chapter 7) with the study's 1200 vs 2000 particle comparison, and
-every benchmark run (chapter 8) beside the published systems. Each function takes
-``{(dataset, variant): metrics}`` (measurements merged in) and returns Markdown lines; a number that a
-run did not record shows as ``—``.
+:func:`summary_page` returns the blocks that :func:`pfslam.report.numbers.render_page` writes as
+``_generated/report/index.md`` (with its ``.sources.json``, which :func:`pfslam.report.numbers.check_page`
+and the tests read back). Chapter 7's full-filter runs and chapter 8's benchmark runs have tables of
+their own (:data:`SUMMARY_TABLES`); any other chapter's metrics go in one column per run. Each row or
+column names its run by data set and, where the chapter has them, profile, particles and scans, all
+read from the run's own metrics; no table has more than 10 columns.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Mapping, Sequence
 
-from ..eval.published import PUBLISHED
-
-Runs = Mapping[tuple[str, str], Mapping[str, float]]
-"""``{(dataset, variant): {metric: value}}``."""
-
-BENCHMARK_METHODS = ("odometry", "study", "best", "benchmark")
-"""The rows of the benchmark table, in this order (chapter 8 scores these)."""
+from .numbers import Block, Cell, Source, Table, numbers_in, text
+from .pages import BENCHMARK_METHODS, Run, _profile, metric_tables
 
 
-def _num(v: float | None, digits: int = 3) -> str:
-    return "—" if v is None else f"{v:.{digits}f}"
+
+def _link(r: Run) -> Cell:
+    return text(f"[{r.dataset}](data/{r.dataset}.md)")
 
 
-def _pm(mean: float | None, std: float | None, digits: int = 3) -> str:
-    return "—" if mean is None or std is None else f"{mean:.{digits}f} ± {std:.{digits}f}"
+def full_filter_tables(runs: Sequence[Run]) -> list[Block]:
+    """Chapter 7's runs: accuracy, time, and the same profile at two particle counts side by side."""
+    if not runs:
+        return []
+    acc = Table(["data set", "profile", "particles", "scans", "ATE (m)", "ATE, aligned (m)", "map F1",
+                 "map F1, true poses", "dead reckoning ATE (m)"])
+    time = Table(["data set", "profile", "particles", "scans", "wall (s)", "× real time"])
+    for r in runs:
+        who = [_link(r), text(_profile(r)), r.cell("particles"), r.cell("scans")]
+        acc.add(who + [r.cell(k) for k in ("ate_rmse_m", "ate_rmse_aligned_m", "map_f1", "truth_map_f1", "dr_ate_rmse_m")])
+        time.add(who + [r.cell("wall_s"), r.cell("realtime_factor")])
+    blocks: list[Block] = ["### Accuracy against the ground truth", "", acc, "### Time", "",
+                           "Machine-dependent: measured, never compared with references.", "", time]
+    pairs = Table(["data set", "profile", "particles", "ATE (m)", "map F1", "particles", "ATE (m)", "map F1"])
+    groups: dict[tuple[str, str], list[Run]] = {}
+    for r in runs:
+        groups.setdefault((r.dataset, _profile(r)), []).append(r)
+    for (_, _), rs in groups.items():
+        rs = sorted((r for r in rs if r.get("particles") is not None), key=lambda r: r.get("particles") or 0)
+        if len(rs) >= 2:
+            lo, hi = rs[0], rs[-1]
+            pairs.add([_link(lo), text(_profile(lo)), lo.cell("particles"), lo.cell("ate_rmse_m"), lo.cell("map_f1"),
+                       hi.cell("particles"), hi.cell("ate_rmse_m"), hi.cell("map_f1")])
+    if pairs.rows:
+        blocks += ["### Fewer and more particles, the study's comparison", "", pairs]
+    return blocks
 
 
-def full_filter_tables(runs: Runs, variants: Mapping[str, Mapping[str, Any]]) -> list[str]:
-    """Every full-filter run, then ATE and map F1 at each particle count side by side.
+def benchmark_tables(runs: Sequence[Run]) -> list[Block]:
+    """Chapter 8's runs: relation errors of odometry and each profile, then the published systems."""
+    from ..eval.published import PUBLISHED
 
-    Parameters
-    ----------
-    runs : {(dataset, variant): metrics}
-        Chapter 7's runs (``ate_rmse_m``, ``ate_rmse_aligned_m``, ``map_f1``, ``dr_ate_rmse_m``,
-        ``wall_s``, ``realtime_factor``).
-    variants : {variant: parameters}
-        The chapter's ``report_variants`` (each with ``profile`` and ``particles``).
-
-    Examples
-    --------
-    >>> runs = {("data_0", "best-n1200"): {"ate_rmse_m": 0.02, "map_f1": 0.97},
-    ...         ("data_0", "best-n2000"): {"ate_rmse_m": 0.03, "map_f1": 0.968}}
-    >>> v = {"best-n1200": {"profile": "best", "particles": 1200}, "best-n2000": {"profile": "best", "particles": 2000}}
-    >>> print("\\n".join(full_filter_tables(runs, v)[-4:-1]))
-    | data set | best: ATE (m) 1200 → 2000 | best: map F1 1200 → 2000 |
-    |---|---|---|
-    | data_0 | 0.020 → 0.030 | 0.970 → 0.968 |
-    """
-    lines = ["### Every run", "",
-             "| data set | profile | particles | ATE (m) | ATE, SE(2)-aligned (m) | map F1 | dead reckoning ATE (m) "
-             "| wall (s) | × real time |", "|---" * 9 + "|"]
-    for (ds, variant), m in runs.items():
-        p = variants.get(variant, {})
-        lines.append(f"| [{ds}](data/{ds}.md) | {p.get('profile', '—')} | {p.get('particles', '—')} "
-                     f"| {_num(m.get('ate_rmse_m'))} | {_num(m.get('ate_rmse_aligned_m'))} | {_num(m.get('map_f1'))} "
-                     f"| {_num(m.get('dr_ate_rmse_m'), 2)} | {_num(m.get('wall_s'), 1)} | {_num(m.get('realtime_factor'), 1)} |")
-    profiles = list(dict.fromkeys(str(p.get("profile")) for p in variants.values()))
-    counts = sorted({int(p["particles"]) for p in variants.values() if p.get("particles") is not None})
-    if len(counts) < 2:
-        return lines + [""]
-    by = {(ds, str(variants[v].get("profile")), variants[v].get("particles")): m for (ds, v), m in runs.items() if v in variants}
-    arrow = " → ".join(str(n) for n in counts)
-    lines += ["", f"### {arrow} particles, the study's comparison", "",
-              "| data set | " + " | ".join(f"{p}: ATE (m) {arrow} | {p}: map F1 {arrow}" for p in profiles) + " |",
-              "|---" * (1 + 2 * len(profiles)) + "|"]
-    for ds in dict.fromkeys(ds for ds, _ in runs):
-        cells = []
-        for profile in profiles:
-            for key in ("ate_rmse_m", "map_f1"):
-                cells.append(" → ".join(_num(by.get((ds, profile, n), {}).get(key)) for n in counts))
-        lines.append(f"| {ds} | " + " | ".join(cells) + " |")
-    return lines + [""]
-
-
-def benchmark_table(runs: Runs) -> list[str]:
-    """Relation errors of every method on every log, then the published systems on the same logs.
-
-    Parameters
-    ----------
-    runs : {(log, variant): metrics}
-        Chapter 8's runs (``<method>_relations_trans_mean_m`` … ``_used``, ``<method>_wall_s``,
-        ``<method>_realtime_factor``, and ``odometry_trans_mean_m`` / ``_std_m`` / ``odometry_relations_used``
-        for odometry over the whole log).
-    """
-    lines = ["| log | method | translational error (m) | rotational error (deg) | relations | wall (s) | × real time |",
-             "|---" * 7 + "|"]
-    logs = list(dict.fromkeys(ds for ds, _ in runs))
-    for (log, variant), m in runs.items():
-        label = log + (f" ({variant})" if variant else "")
-        for method in BENCHMARK_METHODS:
-            if method == "odometry":
-                trans = _pm(m.get("odometry_trans_mean_m"), m.get("odometry_trans_std_m"))
-                rot, used, wall, rt = "—", m.get("odometry_relations_used"), None, None
-            else:
-                pre = f"{method}_relations_"
-                if pre + "trans_mean_m" not in m:
-                    continue
-                trans = _pm(m.get(pre + "trans_mean_m"), m.get(pre + "trans_std_m"))
-                rot = _pm(m.get(pre + "rot_mean_deg"), m.get(pre + "rot_std_deg"), 2)
-                used, wall, rt = m.get(pre + "used"), m.get(f"{method}_wall_s"), m.get(f"{method}_realtime_factor")
-            lines.append(f"| [{label}](data/{log}.md) | pfslam: {method} | {trans} | {rot} "
-                         f"| {'—' if used is None else int(used)} | {_num(wall, 1)} | {_num(rt, 1)} |")
-    for log in logs:
+    if not runs:
+        return []
+    t = Table(["log", "method", "particles", "scans", "translational error (m)", "rotational error (deg)",
+               "relations", "wall (s)", "× real time"])
+    dash = text("—")
+    for r in runs:
+        t.add([_link(r), text("odometry"), dash, r.cell("scans"), r.pm("odometry_trans_mean_m", "odometry_trans_std_m"),
+               dash, r.cell("odometry_relations_used"), dash, dash])
+        for m in BENCHMARK_METHODS:
+            pre = f"{m}_relations_"
+            if r.get(pre + "trans_mean_m") is None:
+                continue
+            t.add([_link(r), text(f"pfslam: {m}"), r.cell(f"{m}_particles"), r.cell("scans"),
+                   r.pm(pre + "trans_mean_m", pre + "trans_std_m"), r.pm(pre + "rot_mean_deg", pre + "rot_std_deg"),
+                   r.cell(pre + "used"), r.cell(f"{m}_wall_s"), r.cell(f"{m}_realtime_factor")])
+    for log in dict.fromkeys(r.dataset for r in runs):
         for system, p in PUBLISHED.get(log, {}).items():
-            lines.append(f"| {log} | published: {system} | {_pm(p.trans_mean_m, p.trans_std_m)} "
-                         f"| {_pm(p.rot_mean_deg, p.rot_std_deg, 2)} | all | — | — |")
-    return lines + [""]
+            def pub(field: str) -> Source:
+                return Source(field, published=(log, system, field))
+
+            name_sources = tuple(Source("name", published=(log, system, "name")) for _ in numbers_in(system))
+            rot = (Cell(f"{p.rot_mean_deg:.2f} ± {p.rot_std_deg:.2f}", (pub("rot_mean_deg"), pub("rot_std_deg")))
+                   if p.rot_mean_deg is not None and p.rot_std_deg is not None else dash)
+            t.add([text(log), Cell(f"published: {system}", name_sources), dash, dash,
+                   Cell(f"{p.trans_mean_m:.3f} ± {p.trans_std_m:.3f}", (pub("trans_mean_m"), pub("trans_std_m"))),
+                   rot, text("all"), dash, dash])
+    return [t]
+
+
+def generic_tables(runs: Sequence[Run]) -> list[Block]:
+    """A chapter without a table of its own: its metrics, one column per run."""
+    def label(r: Run) -> str:
+        return r.dataset + (f" ({r.variant})" if r.variant else "")
+
+    return list(metric_tables(runs, label))
+
+
+SUMMARY_TABLES = {"07_full_filter": full_filter_tables, "08_benchmark": benchmark_tables}
+"""Chapters whose runs get tables of their own on the summary page."""
+
+
+def summary_page(runs: Sequence[Run], titles: Mapping[str, str], missing: Sequence[tuple[str, str]] = ()) -> list[Block]:
+    """The summary page: for each chapter with report runs, tables whose every number names its run.
+
+    ``missing``: ``(chapter title, data folder)`` of chapters skipped for want of data.
+    """
+    blocks: list[Block] = [
+        "# Report", "",
+        "`make report` executes the chapters once per data set (and per variant where a chapter has them); these "
+        "tables gather what they recorded. Each row or column names its run — the data set, and where the chapter "
+        "has them the profile, the particle count and the scans, all read from the run's own metrics — and each "
+        "data set has a page of its own with a paragraph on what went right and wrong, the figures that matter and "
+        "every metric. A test checks every number here against the run it names.", ""]
+    for chapter, title in titles.items():
+        rs = [r for r in runs if r.chapter == chapter]
+        if not rs:
+            continue
+        tables = SUMMARY_TABLES.get(chapter, generic_tables)(rs)
+        if tables:
+            blocks += [f"## {title}", ""] + tables
+    for title, folder in missing:
+        blocks += [f"```{{admonition}} {title}: real data not found", ":class: warning",
+                   f"Put the data at `{folder}` and run `make report DATA_DIR=/path/to/data`.", "```", ""]
+    return blocks
