@@ -64,7 +64,8 @@ vendor: $(BOOK_VENDOR)
 book: venv vendor
 	$(PY) -m pfslam.report book --repo $(CURDIR) --jobs $(JOBS)
 
-# ... and every chapter once per report data set, one report page per data set
+# ... and every chapter once per report data set, one report page per data set. The driver logs each
+# execution's wall and kernel CPU time and keeps them in build/executed/timings.json
 report: venv vendor
 	$(PY) -m pfslam.report report --repo $(CURDIR) --jobs $(JOBS)
 
@@ -72,7 +73,9 @@ report: venv vendor
 references: venv
 	$(PY) -m pfslam.report references --repo $(CURDIR) --jobs $(JOBS)
 
-# the browser test and the reproduction test use the freshly built book
+# the browser test and the reproduction test use the freshly built book. `make book` keeps the report's
+# pages when every report execution is fresh (pfslam.report.driver.report_is_fresh), so `make test`
+# right after `make report` tests the whole report and leaves it in place
 test: book
 
 clean: clean-book
