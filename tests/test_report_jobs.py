@@ -59,3 +59,18 @@ def test_a_failing_job_fails_the_run_and_names_its_notebook(tmp_path: Path) -> N
     assert "broken on purpose" in str(err.value.__cause__)
     assert not (tmp_path / "bad" / "SOURCE_SHA256").exists()  # a failed execution is never taken as fresh
     assert json.loads((tmp_path / "bad.ipynb").read_text())["cells"]  # papermill wrote what it ran, for a person to read
+
+
+@pytest.mark.slow
+def test_a_job_that_reads_another_starts_after_it_even_side_by_side(tmp_path: Path) -> None:
+    writer = _chapter(tmp_path, "writer", "import time\ntime.sleep(2)\nfrom pfslam.report import record_metric\n"
+                                          "record_metric('answer', 42)")
+    reader = _chapter(tmp_path, "reader", "import json, pathlib\nfrom pfslam.report import record_metric\n"
+                                          "record_metric('read', json.loads((pathlib.Path(dataset) / 'metrics.json').read_text())['answer'])")
+    w = report.Job(writer, tmp_path / "w.ipynb", tmp_path / "w", {"dataset": "a"}, "writer")
+    r = report.Job(reader, tmp_path / "r.ipynb", tmp_path / "r", {"dataset": str(tmp_path / "w")}, "reader", (tmp_path / "w",))
+    cpu: dict[str, float] = {}
+    times = report.run_jobs(report.Layout(REPO), [r, w], workers=2, log=lambda _: None, cpu=cpu)
+    assert sorted(times) == sorted(cpu) == ["reader", "writer"]
+    assert outputs.load_metrics(tmp_path / "r")["read"] == 42.0
+    assert all(c > 0 for c in cpu.values())  # the kernels' CPU time is counted
