@@ -218,6 +218,8 @@ def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> 
         outputs.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
         outputs.record_metric("map_f1", 0.5 + 0.1 * k, run)
         outputs.record_metric("wall_s", 10.0 + k, run, reproducible=False)
+        outputs.record_metric("particles", variants[v]["particles"], run)
+        outputs.record_metric("scans", 12886, run)
         runs["data_0"][f"07_full_filter--{v}"] = run
     bench = tmp_path / "intel-whole"
     for key, value in [("benchmark_relations_trans_mean_m", 0.0412), ("benchmark_relations_trans_std_m", 0.0511),
@@ -228,12 +230,15 @@ def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> 
     outputs.record_metric("benchmark_realtime_factor", 34.0, bench, reproducible=False)
     runs["intel"]["08_benchmark--whole"] = bench
     report.write_report_pages(report.Layout(repo), runs)
-    summary = (repo / "book" / "_generated" / "report" / "index.md").read_text()
-    assert "| [data_0](data/data_0.md) | best | 2000 | 0.400 | — | 0.800 | — | 13.0 | — |" in summary
-    assert "| data_0 | 0.300 → 0.400 | 0.700 → 0.800 | 0.100 → 0.200 | 0.500 → 0.600 |" in summary  # best, then study
-    assert "| [intel (whole)](data/intel.md) | pfslam: benchmark | 0.041 ± 0.051 | 0.85 ± 1.24 | 2984 | — | 34.0 |" in summary
-    assert "| [intel (whole)](data/intel.md) | pfslam: odometry | 7.378 ± 14.345 | — | 2984 | — | — |" in summary
-    assert "| intel | published: Cartographer | 0.023 ± 0.024 | 0.45 ± 1.33 | all | — | — |" in summary
+    index = repo / "book" / "_generated" / "report" / "index.md"
+    summary = index.read_text()
+    assert "| [data_0](data/data_0.md) | best | 2,000 | 12,886 | 0.400 | — | 0.800 | — | — |" in summary
+    assert "| [data_0](data/data_0.md) | best | 2,000 | 12,886 | 13.0 | — |" in summary  # the time table
+    assert "| [data_0](data/data_0.md) | study | 1,200 | 0.100 | 0.500 | 2,000 | 0.200 | 0.600 |" in summary
+    assert "| [intel](data/intel.md) | pfslam: benchmark | — | — | 0.041 ± 0.051 | 0.85 ± 1.24 | 2,984 | — | 34.0 |" in summary
+    assert "| [intel](data/intel.md) | odometry | — | — | 7.378 ± 14.345 | — | 2,984 | — | — |" in summary
+    assert "| intel | published: Cartographer | — | — | 0.023 ± 0.024 | 0.45 ± 1.33 | all | — | — |" in summary
+    assert numbers.check_page(index) == []
 
 
 def test_a_report_run_on_the_defaults_reuses_the_book_execution(tmp_path: Path) -> None:

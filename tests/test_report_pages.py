@@ -38,10 +38,12 @@ def test_a_good_run_is_set_against_dead_reckoning_the_true_pose_map_and_the_othe
             _run("10_texture", "data_0", "best-n2000", psnr_filter_db=33.0, psnr_true_db=36.1)]
     text = thor_paragraph("data_0", runs)
     assert "12,886 scans over 5 minutes" in text
-    assert "the `best` profile with 1,200 particles" in text
-    assert "0.033 m off the truth (ATE RMSE), 74 times less than dead reckoning's 2.46 m" in text
+    assert "the `best` profile and 1,200 particles" in text
+    assert "33.3 mm off the truth (ATE RMSE), 74 times less than dead reckoning's 2.46 m" in text
     assert "F1 0.968" in text and "no less than the 0.951 of the map drawn from the same scans at the true poses" in text
-    assert "With 2,000 particles the ATE is 0.035 m, about the same" in text
+    tie = thor_paragraph("data_0", [_ff("best-n1200", 0.0333, 1200, map_f1=0.992, truth_map_f1=0.993)])
+    assert "as good as the map drawn from the same scans at the true poses (0.993)" in tie
+    assert "With 2,000 particles the ATE is 35.0 mm, about the same" in text
     assert "The `study` profile with 1,200 particles ends at 1.20 m: 36 times the error of `best`" in text
     assert "33.0 dB PSNR against 36.1 dB from the true poses: the pose error leaves seams" in text
 
@@ -76,7 +78,7 @@ def test_a_benchmark_paragraph_names_the_best_profile_odometry_and_the_published
     assert "no ground truth" in text and "Odometry alone is off by 0.300 m per relation" in text
     assert "the `benchmark` profile at 0.050 m over 5,000 relations, 6 times less than odometry" in text
     assert "The `study` profile reaches 0.500 m, worse than odometry." in text
-    assert "from 0.020 m (Graph FLIRT) to 0.220 m (scan matching)" in text
+    assert "from 20.0 mm (Graph FLIRT) to 0.220 m (scan matching)" in text
     assert "better than scan matching, GMapping (50 particles), worse than the rest" in text
 
 

@@ -102,14 +102,14 @@ def format_value(key: str, value: float | None) -> str:
     ('12,886', '0.033', '86.7')
     >>> format_value("map_f1", 0.96753), format_value("realtime_factor", 3.21), format_value("x", 12886.0)
     ('0.968', '3.2', '12,886')
-    >>> format_value("x", 0.000012), format_value("x", None)
-    ('1.2e-05', '—')
+    >>> format_value("x", 0.000012), format_value("x", None), format_value("map_f1", 1.0), format_value("realtime_factor", 34.0)
+    ('1.2e-05', '—', '1.000', '34.0')
     """
     if value is None or not math.isfinite(value):
         return "—"
     v = float(value)
     unit = unit_of(key)
-    if is_count(key) or (unit is None and v.is_integer() and abs(v) < 1e15):
+    if is_count(key):
         return f"{round(v):,}"
     if unit is not None:
         return f"{v:,.{DECIMALS[unit]}f}"
@@ -117,6 +117,8 @@ def format_value(key: str, value: float | None) -> str:
         return f"{v:.3f}"
     if key == "realtime_factor" or key.endswith("_realtime_factor"):
         return f"{v:,.1f}"
+    if v.is_integer() and abs(v) < 1e15:
+        return f"{round(v):,}"
     if abs(v) >= 1000:
         return f"{v:,.0f}"
     if v != 0 and abs(v) < 1e-3:

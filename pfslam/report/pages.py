@@ -80,7 +80,7 @@ class Run:
         """The run in words: chapter, data set, profile, particles, scans (counts from its metrics)."""
         parts = [f"chapter {self.number}" if self.number is not None else self.chapter, self.dataset]
         profile = self.parameters.get("profile")
-        if isinstance(profile, str):
+        if isinstance(profile, str) and (self.variant or "particles" in self.metrics):  # a run of a filter
             parts.append(f"profile `{profile}`")
         n = self.get("particles")
         if n is not None:
@@ -98,6 +98,13 @@ class Run:
 
 
 def _m(v: float) -> str:
+    """A distance for a sentence: millimetres below 5 cm, else metres.
+
+    >>> _m(0.00707), _m(0.0333), _m(0.22), _m(2.46)
+    ('7.1 mm', '33.3 mm', '0.220 m', '2.46 m')
+    """
+    if v < 0.05:
+        return f"{1000 * v:.1f} mm"
     return f"{v:.3f} m" if v < 1 else f"{v:.2f} m"
 
 
@@ -143,7 +150,7 @@ def thor_paragraph(dataset: str, runs: Sequence[Run]) -> str:
         return " ".join(out)
     ate = lead.get("ate_rmse_m")
     assert ate is not None
-    who = f"the `{_profile(lead)}` profile with {_particles(lead)} particles"
+    who = f"the `{_profile(lead)}` profile and {_particles(lead)} particles"
     if dr is None:
         out.append(f"With {who} the filter's trajectory is {_m(ate)} off the truth (ATE RMSE).")
     elif ate >= dr:
@@ -158,7 +165,10 @@ def thor_paragraph(dataset: str, runs: Sequence[Run]) -> str:
                    f"less than dead reckoning's {_m(dr)}.")
     f1, f1_true = lead.get("map_f1"), lead.get("truth_map_f1")
     if f1 is not None and f1_true is not None:
-        if f1 >= f1_true:
+        if abs(f1 - f1_true) <= 0.005:
+            out.append(f"Its map scores F1 {f1:.3f} against the true occupancy grid, as good as the map drawn from the "
+                       f"same scans at the true poses ({f1_true:.3f}).")
+        elif f1 > f1_true:
             out.append(f"Its map scores F1 {f1:.3f} against the true occupancy grid, no less than the {f1_true:.3f} of "
                        "the map drawn from the same scans at the true poses: F1 counts walls, not poses, and the "
                        "filter picks the poses under which each scan agrees with the map so far, so its walls stay "
