@@ -169,16 +169,18 @@ def run_warnings(result: SlamResult, m: dict[str, Any]) -> list[str]:
     return out
 
 
-def _write_report(
+def run_metrics(
     result: SlamResult,
     log: ScanLog,
-    out: Path,
-    truth: Truth | None,
-    relations: Relations | None,
-    profile: str | None,
+    truth: Truth | None = None,
+    relations: Relations | None = None,
+    profile: str | None = None,
 ) -> dict[str, Any]:
-    from .plotting import plot_error_over_time, plot_neff, plot_slam_map
+    """The metrics of a finished run, as :func:`write_report` writes them, without writing any file.
 
+    Everything of ``metrics.json`` except the texture metrics (which need the texture map) and
+    ``warnings``; for a chapter that draws its own figures and needs only the numbers.
+    """
     est = np.asarray(result.pose)
     stamps = np.asarray(result.stamps_s)
     dr = dead_reckoning(log)
@@ -226,6 +228,24 @@ def _write_report(
         for key in ("trans_mean_m", "trans_std_m", "rot_mean_deg", "rot_std_deg"):
             m["dr_relations_" + key] = drs["relations_" + key]
 
+    return m
+
+
+def _write_report(
+    result: SlamResult,
+    log: ScanLog,
+    out: Path,
+    truth: Truth | None,
+    relations: Relations | None,
+    profile: str | None,
+) -> dict[str, Any]:
+    from .plotting import plot_error_over_time, plot_neff, plot_slam_map
+
+    m = run_metrics(result, log, truth, relations, profile)
+    est = np.asarray(result.pose)
+    stamps = np.asarray(result.stamps_s)
+    dr = dead_reckoning(log)
+    true_pose = None if truth is None else truth_for_scans(truth, stamps)
     m["warnings"] = list(log.info.get("warnings", [])) + run_warnings(result, m)
     (out / "config.toml").write_text(to_toml(result.config))  # `pfslam run --config` reads it back
     write_tum(out / "trajectory.tum", stamps, est)
