@@ -192,8 +192,8 @@ def test_a_page_shows_its_own_figures_once_and_a_real_logs_figure_only_on_that_l
     titles = {"01_problem": "The problem", FF: "The full filter", "09_ablations": "Ablations"}
     blocks, copies = dataset_page("data_0", runs, titles, "data_0")
     names = [n for _, n in copies]
-    assert names == ["01_problem--overview.png", "07_full_filter--best-n1200--error_over_time.png",
-                     "07_full_filter--best-n1200--final_map.png", "09_ablations--long--ablation_ate.png"]
+    assert names == ["01_problem--overview.png", "07_full_filter--best-n1200--final_map.png",
+                     "07_full_filter--best-n1200--error_over_time.png", "09_ablations--long--ablation_ate.png"]
     md = "\n".join(b for b in blocks if isinstance(b, str))
     assert "final_map" not in md.replace("final_map.png", "")  # captions in words, not slugs
     assert "The filter's map at the end of the log" in md

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .captions import caption_for, report_metric
+from .captions import CAPTIONS, caption_for, report_metric
 from .numbers import Block, Cell, Source, Table, format_value, metric_label, text
 from .outputs import load_metrics
 
@@ -281,7 +281,9 @@ def _figures(runs_here: Sequence[Run], all_runs: Sequence[Run], dataset: str) ->
         if r.dataset == dataset:
             first.setdefault(r.chapter, r)
     for r in all_runs:
-        for png in sorted((r.run_dir / "figures").glob("*.png")):
+        order = list(CAPTIONS.get(r.chapter, {}))  # the caption table's order: the main figure first
+        pngs = sorted((r.run_dir / "figures").glob("*.png"), key=lambda p: (order.index(p.stem) if p.stem in order else len(order), p.stem))
+        for png in pngs:
             cap = caption_for(r.chapter, png.stem)
             target = cap.page_for(r.dataset, r.parameters)
             if target != dataset:
