@@ -36,6 +36,13 @@ Command line (``make book``, ``make report``, ``make references`` call it)::
     python -m pfslam.report report       # ... and every report data set
     python -m pfslam.report references   # re-execute and overwrite tests/references/ on purpose
 
+The report's pages (:mod:`.pages`, :mod:`.summary`) are written from the runs' metrics: a paragraph per
+data set, the figures :mod:`.captions` places there, and a summary whose every number carries its
+source (``index.md.sources.json``, checked by :func:`pfslam.report.numbers.check_page`). ``book`` keeps
+them when every report execution is fresh (:func:`report_is_fresh`), so ``make test`` after
+``make report`` leaves the report in place. Each execution's wall and kernel CPU seconds are logged and
+kept in ``build/executed/timings.json``.
+
 An execution is reused when it was made from exactly the current sources (a SHA-256 of the notebook,
 the package, the data folders and the parameters, in ``SOURCE_SHA256`` beside it); ``--force``
 executes everything again.
