@@ -15,7 +15,7 @@ import nbformat
 import pytest
 import yaml
 
-from pfslam.report import driver as report, outputs
+from pfslam.report import captions, driver as report, numbers, outputs
 
 REPO = Path(__file__).resolve().parent.parent
 BOOK = REPO / "book"
@@ -77,7 +77,7 @@ def test_make_offline_strips_the_player_stylesheet_and_rejects_other_remote_load
         report.make_offline(path)
 
 
-def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
+def test_report_pages_gather_figures_and_metrics(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """One page per data set with its figures and metrics; a summary table across data sets."""
     import matplotlib.pyplot as plt
 
@@ -85,6 +85,7 @@ def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
     (repo / "book").mkdir(parents=True)
     (repo / "notebooks").mkdir()
     (repo / "book" / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: _generated/07_filter\n")
+    monkeypatch.setitem(captions.CAPTIONS, "07_filter", {"final_map": captions.Caption("The final map.")})
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# The full filter")])
     nb.metadata["pfslam"] = {"report_datasets": ["data_0", "data_1"]}
     nbformat.write(nb, repo / "notebooks" / "07_filter.ipynb")
@@ -99,11 +100,12 @@ def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
         runs[ds] = {"07_filter": run}
     report.write_report_pages(layout, runs)
     summary = (layout.generated / "report" / "index.md").read_text()
-    assert "## The full filter" in summary and "| [data_1](data/data_1.md) | — | 0.2 |" in summary
+    assert "## The full filter" in summary
+    assert numbers.check_page(layout.generated / "report" / "index.md") == []
     page = (layout.generated / "report" / "data" / "data_0.md").read_text()
     assert page.startswith("# data_0") and "```{figure} data_0/07_filter--final_map.png" in page
     assert (layout.generated / "report" / "data" / "data_0" / "07_filter--final_map.png").exists()
-    assert "| ate_rmse_m | 0.1 |" in page
+    assert "| ATE (m) | 0.100 |" in page
 
 
 def test_a_chapter_without_its_data_becomes_a_page_that_says_how_to_get_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -216,6 +218,8 @@ def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> 
         outputs.record_metric("ate_rmse_m", 0.1 * (k + 1), run)
         outputs.record_metric("map_f1", 0.5 + 0.1 * k, run)
         outputs.record_metric("wall_s", 10.0 + k, run, reproducible=False)
+        outputs.record_metric("particles", variants[v]["particles"], run)
+        outputs.record_metric("scans", 12886, run)
         runs["data_0"][f"07_full_filter--{v}"] = run
     bench = tmp_path / "intel-whole"
     for key, value in [("benchmark_relations_trans_mean_m", 0.0412), ("benchmark_relations_trans_std_m", 0.0511),
@@ -226,12 +230,15 @@ def test_summary_tables_of_the_full_filter_and_the_benchmark(tmp_path: Path) -> 
     outputs.record_metric("benchmark_realtime_factor", 34.0, bench, reproducible=False)
     runs["intel"]["08_benchmark--whole"] = bench
     report.write_report_pages(report.Layout(repo), runs)
-    summary = (repo / "book" / "_generated" / "report" / "index.md").read_text()
-    assert "| [data_0](data/data_0.md) | best | 2000 | 0.400 | — | 0.800 | — | 13.0 | — |" in summary
-    assert "| data_0 | 0.300 → 0.400 | 0.700 → 0.800 | 0.100 → 0.200 | 0.500 → 0.600 |" in summary  # best, then study
-    assert "| [intel (whole)](data/intel.md) | pfslam: benchmark | 0.041 ± 0.051 | 0.85 ± 1.24 | 2984 | — | 34.0 |" in summary
-    assert "| [intel (whole)](data/intel.md) | pfslam: odometry | 7.378 ± 14.345 | — | 2984 | — | — |" in summary
-    assert "| intel | published: Cartographer | 0.023 ± 0.024 | 0.45 ± 1.33 | all | — | — |" in summary
+    index = repo / "book" / "_generated" / "report" / "index.md"
+    summary = index.read_text()
+    assert "| [data_0](data/data_0.md) | best | 2,000 | 12,886 | 0.400 | — | 0.800 | — | — |" in summary
+    assert "| [data_0](data/data_0.md) | best | 2,000 | 12,886 | 13.0 | — |" in summary  # the time table
+    assert "| [data_0](data/data_0.md) | study | 1,200 | 0.100 | 0.500 | 2,000 | 0.200 | 0.600 |" in summary
+    assert "| [intel](data/intel.md) | pfslam: benchmark | — | — | 0.041 ± 0.051 | 0.85 ± 1.24 | 2,984 | — | 34.0 |" in summary
+    assert "| [intel](data/intel.md) | odometry | — | — | 7.378 ± 14.345 | — | 2,984 | — | — |" in summary
+    assert "| intel | published: Cartographer | — | — | 0.023 ± 0.024 | 0.45 ± 1.33 | all | — | — |" in summary
+    assert numbers.check_page(index) == []
 
 
 def test_a_report_run_on_the_defaults_reuses_the_book_execution(tmp_path: Path) -> None:
