@@ -8,6 +8,14 @@ parts:
     numbered: true
     chapters:
       - file: _generated/01_problem
+  # unnumbered, so that chapter N stays notebooks/N_*.ipynb (the chapters cite each other by number;
+  # use_multitoc_numbering carries the numbers on across parts)
+  - caption: Background
+    chapters:
+      - file: _generated/01b_theory
+  - caption: The filter, chapter by chapter
+    numbered: true
+    chapters:
       - file: _generated/02_kinematics
       - file: _generated/03_prediction
       - file: _generated/04_update
@@ -18,6 +26,7 @@ parts:
       - file: _generated/09_ablations
       - file: _generated/10_texture
       - file: _generated/11_seeds
+      - file: _generated/12_rbpf
   - caption: Report
     chapters:
       - file: _generated/report/index
