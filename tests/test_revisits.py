@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pfslam.eval.revisits import first_revisit, path_length
+from pfslam.eval.revisits import first_revisit, path_length, returns
 
 
 def _circle(turns: float, points_per_turn: int = 100, radius_m: float = 5.0) -> np.ndarray:
@@ -41,3 +41,15 @@ def test_bad_input_is_named() -> None:
         path_length(np.zeros(3))
     with pytest.raises(ValueError, match="NaN"):
         path_length([[0.0, 0.0], [np.nan, 1.0]])
+
+
+def test_every_return_is_found_once_with_the_place_it_returns_to() -> None:
+    c = _circle(3.5)  # back at the start after one turn and after two, and again past it
+    rs = returns(c, radius_m=0.2, min_travel_m=10.0)
+    assert [k for k, _ in rs] == [100]  # from one turn on, every point revisits: one return
+    shuttle = np.r_[np.c_[np.linspace(0, 20, 201), np.zeros(201)], np.c_[np.full(100, 20.0), np.linspace(0.1, 10, 100)],
+                    np.c_[np.linspace(20, 0, 201), np.full(201, 10.0)], np.c_[np.zeros(100), np.linspace(10, 0.1, 100)]]
+    # a 20 x 10 m rectangle, once round: the only return is at the end, to the start
+    rs = returns(shuttle, radius_m=0.3, min_travel_m=15.0)
+    assert len(rs) == 1 and rs[0][1] == 0 and rs[0][0] > 590
+    assert returns(shuttle[:500], radius_m=0.3, min_travel_m=15.0) == []

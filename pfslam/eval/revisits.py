@@ -3,11 +3,14 @@
 A loop closes when the robot returns, after a long detour, to a place it has mapped; whether the
 filter then recognises the place is another matter (the map and the scan matcher decide). This module
 finds the returns from a path alone, in metres, with nothing fitted to a log:
-:func:`path_length` is the distance travelled up to each pose, and :func:`first_revisit` the first
-pose within ``radius_m`` of an earlier one from which the path has travelled at least ``min_travel_m``.
+:func:`path_length` is the distance travelled up to each pose, :func:`first_revisit` the first pose
+within ``radius_m`` of an earlier one from which the path has travelled at least ``min_travel_m``, and
+:func:`returns` the first pose of every such return.
 """
 
 from __future__ import annotations
+
+from collections.abc import Iterator
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -70,8 +73,43 @@ def first_revisit(xy_m: ArrayLike, radius_m: float, min_travel_m: float) -> tupl
     >>> first_revisit(square[:30], radius_m=0.1, min_travel_m=10.0) is None
     True
     """
+    for k, j in _revisits(xy_m, radius_m, min_travel_m):
+        return k, j
+    return None
+
+
+def returns(xy_m: ArrayLike, radius_m: float, min_travel_m: float) -> list[tuple[int, int]]:
+    """Every return of a path: the first index of each run of revisits (as :func:`first_revisit`).
+
+    Parameters and the test for one index are those of :func:`first_revisit`; a return starts at an
+    index that revisits while the index before it did not.
+
+    Returns
+    -------
+    list of (k, j)
+        In order of ``k``; ``j`` the nearest earlier point of the place revisited.
+
+    Examples
+    --------
+    A circle of 2π·5 ≈ 31 m driven two and a half times is one return (from then on it revisits all the time):
+
+    >>> a = np.linspace(0, 5 * np.pi, 251)
+    >>> returns(np.c_[5 * np.cos(a), 5 * np.sin(a)], radius_m=0.5, min_travel_m=20.0)
+    [(99, 0)]
+    """
+    out: list[tuple[int, int]] = []
+    prev = -2
+    for k, j in _revisits(xy_m, radius_m, min_travel_m):
+        if k != prev + 1:
+            out.append((k, j))
+        prev = k
+    return out
+
+
+def _revisits(xy_m: ArrayLike, radius_m: float, min_travel_m: float) -> Iterator[tuple[int, int]]:
+    """``(k, j)`` for every revisiting index ``k``, in order."""
     if not (radius_m > 0 and min_travel_m > 0):
-        raise ValueError(f"first_revisit: radius_m and min_travel_m must be positive, got {radius_m}, {min_travel_m}")
+        raise ValueError(f"revisits: radius_m and min_travel_m must be positive, got {radius_m}, {min_travel_m}")
     p = _positions(xy_m)
     s = path_length(p)
     for k in range(len(p)):
@@ -81,8 +119,7 @@ def first_revisit(xy_m: ArrayLike, radius_m: float, min_travel_m: float) -> tupl
         d = np.hypot(*(p[:last] - p[k]).T)
         j = int(np.argmin(d))
         if d[j] < radius_m:
-            return k, j
-    return None
+            yield k, j
 
 
 def _positions(xy_m: ArrayLike) -> F64:
