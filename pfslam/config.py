@@ -903,3 +903,110 @@ def from_toml(text: str) -> SlamConfig:
         raise KeyError(f"base = {base_name!r} is not a profile; profiles: {sorted(PROFILES)}")
     base = PROFILES[base_name]
     return SlamConfig.from_dict(_nones(data, base, ""), base=base)
+
+
+# --- describing a configuration ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Departure:
+    """One setting in which a configuration departs from a reference one.
+
+    Attributes
+    ----------
+    setting : str
+        Its dotted path (``"weighting.temperature"``).
+    reference, value
+        Its value in the reference configuration (the study's) and in the described one.
+    why : str
+        The reason given for it (``""``: none given).
+    """
+
+    setting: str
+    reference: Any
+    value: Any
+    why: str
+
+
+def format_value(value: Any) -> str:
+    """A setting's value as a page shows it: integers as integers, floats to 4 significant digits
+    (never in exponent form above 1000), tuples in parentheses, ``None`` as ``none``.
+
+    >>> format_value(1200), format_value(12886.0), format_value(2.772588722239781), format_value(0.001)
+    ('1200', '12886', '2.773', '0.001')
+    >>> format_value((0.05, 0.05, 0.05)), format_value(None), format_value(True), format_value("se2")
+    ('(0.05, 0.05, 0.05)', 'none', 'true', 'se2')
+    """
+    if value is None:
+        return NONE_IN_TOML
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return str(value)
+        if value.is_integer() and abs(value) < 1e15:
+            return str(int(value))
+        return f"{value:.4g}" if abs(value) < 1e3 else f"{value:.0f}"
+    if isinstance(value, (tuple, list)):
+        return "(" + ", ".join(format_value(v) for v in value) + ")"
+    return str(value)
+
+
+def departures(config: SlamConfig, against: SlamConfig | None = None,
+               reasons: Mapping[str, str] | None = None) -> list[Departure]:
+    """Every setting in which ``config`` differs from ``against`` (default: the study's defaults),
+    in the configuration's order, each with its reason from ``reasons`` (dotted path → text).
+
+    Raises ``KeyError`` when ``reasons`` names a setting that does not exist (a typo would otherwise
+    leave a departure unexplained without a word).
+
+    >>> [(d.setting, d.reference, d.value) for d in departures(SlamConfig(particles=40, seed=3))]
+    [('particles', 2000, 40), ('seed', 0, 3)]
+    """
+    ref = dict((against if against is not None else SlamConfig()).leaves())
+    why = dict(reasons or {})
+    unknown = sorted(set(why) - set(ref))
+    if unknown:
+        raise KeyError(f"reasons for unknown settings {unknown}")
+    return [Departure(path, ref[path], v, why.get(path, "")) for path, v in config.leaves() if ref[path] != v]
+
+
+def describe(config: SlamConfig, against: SlamConfig | None = None, reasons: Mapping[str, str] | None = None,
+             names: tuple[str, str] = ("study", "this chapter")) -> str:
+    """The configuration a page runs, as Markdown: one row per departure from ``against`` (default:
+    the study's), with the reference's value, this one's and why (``reasons``: dotted path → text).
+
+    Parameters
+    ----------
+    config, against : SlamConfig
+    reasons : mapping of str to str, optional
+        E.g. ``{**pfslam.profiles.REASONS["best"], "particles": "fewer, so that the page builds quickly"}``.
+    names : (str, str)
+        The two columns' headers: the reference and the described configuration.
+
+    Returns
+    -------
+    str
+        A Markdown table (or one sentence when nothing departs), ending with a line that says every
+        other setting is the reference's.
+
+    Examples
+    --------
+    >>> print(describe(SlamConfig(particles=40), reasons={"particles": "a quick page"}))
+    | setting | study | this chapter | why |
+    |---|---|---|---|
+    | `particles` | 2000 | 40 | a quick page |
+    <BLANKLINE>
+    Every other setting is the study's.
+    <BLANKLINE>
+    """
+    rows = departures(config, against, reasons)
+    if not rows:
+        return f"Every setting is the {names[0]}'s.\n"
+    lines = [f"| setting | {names[0]} | {names[1]} | why |", "|---|---|---|---|"]
+    for d in rows:
+        cells = [f"`{d.setting}`", format_value(d.reference), format_value(d.value), d.why or "—"]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + f"\n\nEvery other setting is the {names[0]}'s.\n"

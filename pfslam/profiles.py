@@ -91,6 +91,61 @@ RBPF = SlamConfig(
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF}
 """The named configurations (see the module docstring)."""
 
+_MOTION_SE2 = "each particle moves by the odometry in its own body frame (SE(2) composition), so a heading error turns the step with it"
+_GATING = "an update once the robot has moved 0.2 m or turned 0.1 rad (GMapping's linearUpdate / angularUpdate)"
+_NOISE_AT_UPDATE = "with motion gating: the odometry moves the particles at every scan, the noise of the motion since the last update is added once, at the update"
+_HIT_RANGE = "hits farther than 15 m count as no returns, for the matcher and the map (the matcher's window reaches that far)"
+_SCANMATCH = {
+    "particles": "the scan matcher does the work: 5 or 20 particles (one shared map) measured no better on MIT CSAIL and FR079, and 5 broke Intel",
+    "scan.max_hit_range_m": _HIT_RANGE,
+    "motion.model": _MOTION_SE2,
+    "motion.noise.std": "per update, body frame (used only with more than one particle)",
+    "motion.noise.per_motion": "plus 10 % of the motion since the last update",
+    "motion.noise_at": _NOISE_AT_UPDATE,
+    "gating.travel_m": _GATING,
+    "gating.turn_rad": _GATING,
+    "weighting.temperature": "matched scan log-likelihoods are in the hundreds: untempered, one particle would take every weight",
+    "proposal.kind": "GMapping's improved proposal: each particle is matched against the map before it is weighted",
+    "proposal.matcher.field.source": "the matcher's likelihood field is built from hit counts, not from the log-odds",
+    "resample.method": "one uniform draw for all particles (chapter 5)",
+    "resample.threshold": "selective resampling below N/2, GMapping's rule",
+}
+
+REASONS: dict[str, dict[str, str]] = {
+    "study": {},
+    "best": {
+        "motion.model": _MOTION_SE2 + "; the study adds the odometry-frame increment and the noise to the pose as they are",
+        "motion.noise.std": "per scan, body frame: about 3x the simulated odometry's per-scan error (the study's 3 cm on every axis spreads the cloud far wider)",
+        "motion.noise.per_motion": "plus 5 % of the motion: the simulated scale and turn errors are about 2 %",
+        "map.sticky": "cells at or above 2 log 4 (walls seen twice) are no longer cleared: level beams passing over low obstacles would erase them",
+        "weighting.temperature": "the study's untempered softmax of correlations (hundreds of hits) gives one particle all the weight; at T = 17 N_eff stays near 830 of 2000 (T = 15 broke data_0, T = 20-60 data_1)",
+        "resample.method": "one uniform draw for all particles instead of one per stratum (chapter 5)",
+        "estimate.method": "the weighted mean: the heaviest particle jumps between hypotheses from update to update and smears the map it draws",
+    },
+    "scanmatch": _SCANMATCH,
+    "benchmark": {
+        **_SCANMATCH,
+        "proposal.matcher.field.min_hit_ratio": "cells hit in under 30 % of the scans that saw them (people walking by) leave the matcher's field",
+        "time_offset.offset_s": "the odometry runs about 0.1 s ahead of the scans on FR079 and MIT CSAIL: estimated from a first pass over 600 scans",
+    },
+    "rbpf": {
+        "particles": "30 particles, each with its own map (copy-on-write tiles): memory grows with N",
+        "scan.max_hit_range_m": "hits farther than 15 m count as no returns (the sensor model's range)",
+        "motion.model": _MOTION_SE2,
+        "motion.noise.std": "zero here: the RBPF's own proposal (rbpf.proposal) carries the motion noise",
+        "motion.noise_at": _NOISE_AT_UPDATE,
+        "gating.travel_m": _GATING,
+        "gating.turn_rad": _GATING,
+        "resample.method": "one uniform draw for all particles (chapter 5)",
+        "resample.threshold": "selective resampling below N/2, GMapping's rule: resampling less often loses fewer hypotheses",
+        "time_offset.offset_s": "the odometry's time offset is estimated from a first pass over 600 scans",
+        "rbpf.enabled": "every particle keeps and matches against its own map; weights from the end-point sensor model",
+    },
+}
+"""Why each profile departs from the study, setting by setting (dotted path → reason): what
+:func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
+departure of every profile has a reason here, and nothing else does."""
+
 SUMMARIES: dict[str, str] = {
     "study": "the paper as it means it (additive motion, map correlation, heaviest particle)",
     "best": "the simulated THOR sets (SE(2) motion, tempered weights, weighted mean, sticky walls)",

@@ -11,8 +11,8 @@ import pytest
 
 import pfslam
 from pfslam.cli import main as cli_main
-from pfslam.config import SlamConfig, from_toml, to_toml
-from pfslam.profiles import PROFILES
+from pfslam.config import SlamConfig, departures, describe, format_value, from_toml, to_toml
+from pfslam.profiles import PROFILES, REASONS
 from pfslam.slam import run
 
 
@@ -85,6 +85,31 @@ def test_the_profiles_command_lists_and_prints(capsys: pytest.CaptureFixture[str
     diff = capsys.readouterr().out
     assert diff.startswith('base = "scanmatch"') and "min_hit_ratio = 0.3" in diff and "particles" not in diff
     assert from_toml(diff) == PROFILES["benchmark"]
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_every_departure_of_every_profile_from_the_study_has_a_reason_and_only_those(name: str) -> None:
+    changed = {path for path, v in PROFILES[name].leaves() if dict(PROFILES["study"].leaves())[path] != v}
+    assert set(REASONS[name]) == changed
+    assert all(d.why for d in departures(PROFILES[name], PROFILES["study"], REASONS[name]))
+
+
+def test_describe_is_a_table_of_the_departures_with_the_values_and_the_reasons() -> None:
+    cfg = PROFILES["best"].with_(particles=1200, seed=4)
+    text = describe(cfg, PROFILES["study"], {**REASONS["best"], "particles": "a quicker page"})
+    rows = [line for line in text.splitlines() if line.startswith("| `")]
+    assert len(rows) == len(departures(cfg, PROFILES["study"]))
+    assert "| `particles` | 2000 | 1200 | a quicker page |" in rows
+    assert "| `seed` | 0 | 4 | — |" in rows  # no reason given: a dash, never an empty cell
+    assert "| `weighting.temperature` | 1 | 17 |" in text and "| `estimate.method` | heaviest | mean |" in text
+    assert text.rstrip().endswith("Every other setting is the study's.")
+    assert describe(PROFILES["study"], PROFILES["study"]) == "Every setting is the study's.\n"
+    with pytest.raises(KeyError, match="no.such"):
+        describe(cfg, reasons={"no.such": "x"})
+
+
+def test_counts_print_as_integers() -> None:
+    assert [format_value(v) for v in (12886, 12886.0, 1.5e4 + 0.5, 17.0, 0.05)] == ["12886", "12886", "15000", "17", "0.05"]
 
 
 def test_the_readme_layout_names_every_module() -> None:
