@@ -270,3 +270,49 @@ def test_command_line_refuses_what_the_spec_does_not_have(tmp_path):
         main(["sweep", str(spec)])
     with pytest.raises(SystemExit, match="give the results folder"):
         main(["sweep", "summary"])
+
+
+# --- chapter 9's ablation sweep --------------------------------------------------------------------
+
+
+def test_the_ablation_spec_switches_every_group_on_alone_and_off_alone():
+    from pfslam.eval.ablation import ablations, switched_off, switched_on, variant_names
+    from pfslam.profiles import PROFILES
+
+    spec = sw.load_spec(Path(__file__).resolve().parents[1] / "sweeps" / "ablations.toml")
+    by_name = {c.name: c.config for c in spec.configurations}
+    study, best = by_name["study"], by_name["best"]
+    assert study.particles == best.particles
+    groups = ablations(PROFILES["study"], PROFILES["best"])
+    want = {"study", "best"} | {n for g in groups for n in variant_names(g)}
+    assert set(by_name) == want  # a group added to the profiles needs its two variants in the spec
+    for g in groups:
+        on, off = variant_names(g)
+        assert by_name[on] == switched_on(study, g) and by_name[off] == switched_off(best, g)
+    assert len(spec.seeds) >= 5
+
+
+def _ablation_table(shift_on: float, shift_off: float, seeds: int = 5) -> pa.Table:
+    rng = np.random.default_rng(3)
+    rows = []
+    base = {"study": 1.0, "best": 0.1, "study + map": 1.0 + shift_on, "best - map": 0.1 + shift_off}
+    noise = rng.normal(0, 0.05, seeds)  # shared by every configuration of a seed: pairing removes it
+    for name, value in base.items():
+        for s in range(seeds):
+            rows.append({"config_name": name, "dataset": "d", "seed": s, "status": "ok",
+                         "ate_rmse_m": value + noise[s] + 0.001 * rng.normal()})
+    return pa.Table.from_pylist(rows)
+
+
+def test_ablation_verdicts_only_where_the_interval_excludes_zero():
+    from pfslam.eval.ablation import Ablation, ablation_effects
+
+    group = [Ablation("map", {"map.sticky": None}, {"map.sticky": 2.0})]
+    effects = {e.direction: e for e in ablation_effects(_ablation_table(-0.3, -0.05), group, ["ate_rmse_m"], 2000)}
+    assert effects["on"].verdict == "helps" and effects["on"].mean_diff == pytest.approx(-0.3, abs=0.01)
+    assert effects["off"].verdict == "hurts"  # the best is better without it
+    effects = {e.direction: e for e in ablation_effects(_ablation_table(0.0, 0.2), group, ["ate_rmse_m"], 2000)}
+    assert effects["on"].verdict == "no verdict" and effects["on"].ci_low < 0 < effects["on"].ci_high
+    assert effects["off"].verdict == "needed"
+    few = {e.direction: e for e in ablation_effects(_ablation_table(-0.3, 0.2, seeds=3), group, ["ate_rmse_m"], 2000)}
+    assert few["on"].verdict == "too few seeds (3)" and not few["off"].decided

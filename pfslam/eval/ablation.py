@@ -168,6 +168,118 @@ def score_relations(log: ScanLog, relations: Relations, config: SlamConfig) -> d
     return out
 
 
+# --- verdicts from a sweep over seeds (issue 12) ---------------------------------------------------
+
+#: A verdict needs at least this many seeds paired between a variant and its reference.
+MIN_SEEDS = 5
+
+
+def variant_names(ablation: Ablation) -> tuple[str, str]:
+    """The sweep's names of a group switched on alone in the study and off alone in the best:
+    ``("study + GROUP", "best - GROUP")`` (the names of ``sweeps/ablations.toml``).
+
+    >>> variant_names(Ablation("map", {"map.sticky": None}, {"map.sticky": 2.0}))
+    ('study + map', 'best - map')
+    """
+    return f"study + {ablation.name}", f"best - {ablation.name}"
+
+
+@dataclass(frozen=True)
+class AblationEffect:
+    """One group switched on alone (against ``study``) or off alone (against ``best``), on one data set,
+    for one metric, paired by seed.
+
+    Attributes
+    ----------
+    group : str
+    direction : {"on", "off"}
+    dataset, metric : str
+    pairs : int
+        Seeds run by both the variant and its reference.
+    mean_diff, ci_low, ci_high : float
+        Mean of ``metric(variant, seed) − metric(reference, seed)`` and its paired-bootstrap 95 % interval.
+    lower_is_better : bool
+    """
+
+    group: str
+    direction: str
+    dataset: str
+    metric: str
+    pairs: int
+    mean_diff: float
+    ci_low: float
+    ci_high: float
+    lower_is_better: bool
+
+    @property
+    def decided(self) -> bool:
+        """Whether the effect can carry a verdict: enough seeds and an interval that excludes zero."""
+        return self.pairs >= MIN_SEEDS and (self.ci_low > 0 or self.ci_high < 0)
+
+    @property
+    def improves(self) -> bool:
+        """Whether the variant scores better than its reference on average (lower or higher, by metric)."""
+        return self.mean_diff < 0 if self.lower_is_better else self.mean_diff > 0
+
+    @property
+    def verdict(self) -> str:
+        """``helps`` / ``hurts`` (switched on alone), ``needed`` / ``hurts`` (switched off alone: the best
+        is worse / better without it), or why there is none.
+
+        >>> AblationEffect("map", "off", "data_0", "ate_rmse_m", 5, -0.2, -0.3, -0.1, True).verdict
+        'hurts'
+        >>> AblationEffect("map", "on", "data_0", "ate_rmse_m", 5, -0.2, -0.3, 0.1, True).verdict
+        'no verdict'
+        """
+        if self.pairs < MIN_SEEDS:
+            return f"too few seeds ({self.pairs})"
+        if not self.decided:
+            return "no verdict"
+        if self.direction == "on":
+            return "helps" if self.improves else "hurts"
+        return "hurts" if self.improves else "needed"
+
+
+def ablation_effects(table: Any, groups: Iterable[Ablation], metrics: Iterable[str] = ("ate_rmse_m", "map_f1"),
+                     n_boot: int = 10_000, seed: int = 0) -> list[AblationEffect]:
+    """Every group's effect switched on alone and off alone, per data set and metric, from a sweep's table.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        :func:`pfslam.eval.sweep.read_results` of a sweep with the configurations ``study``, ``best`` and
+        :func:`variant_names` of every group (``sweeps/ablations.toml``).
+    groups : iterable of Ablation
+        E.g. ``ablations(PROFILES["study"], PROFILES["best"])``.
+    metrics : iterable of str
+        Columns of the table (:data:`pfslam.eval.sweep_summary.KNOWN_METRICS` says which way is better).
+    n_boot, seed : int
+        The paired bootstrap's resamples and rng seed (:func:`pfslam.eval.sweep_summary.effects`).
+
+    Returns
+    -------
+    list of AblationEffect
+        Per group, per direction, per data set, per metric; a variant absent from the table is left out.
+    """
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    from .sweep_summary import KNOWN_METRICS, effects
+
+    ms = list(metrics)
+    out: list[AblationEffect] = []
+    for g in groups:
+        for direction, name, reference in (("on", variant_names(g)[0], "study"), ("off", variant_names(g)[1], "best")):
+            pair = table.filter(pc.is_in(table["config_name"], value_set=pa.array([name, reference], pa.string())))
+            ok = {c for c, st in zip(pair.column("config_name").to_pylist(), pair.column("status").to_pylist()) if st == "ok"}
+            if name not in ok or reference not in ok:
+                continue
+            for e in effects(pair, reference, ms, n_boot, seed):
+                out.append(AblationEffect(g.name, direction, e.dataset, e.metric, e.pairs, e.mean_diff, e.ci_low,
+                                          e.ci_high, KNOWN_METRICS.get(e.metric, (e.metric, True))[1]))
+    return out
+
+
 # --- the benchmark's ablation table (issue 4) -----------------------------------------------------
 
 #: Options tried for the Freiburg logs that the ``"benchmark"`` profile does not use, each with the
