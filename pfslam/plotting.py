@@ -866,3 +866,51 @@ def plot_ablation_bars(
     ax.set_title(f"{base_label}: {base_value:.3g}, {target_label}: {target_value:.3g}", fontsize="medium")
     ax.legend(loc="best", fontsize="x-small")
     return fig
+
+
+def plot_ablation_intervals(
+    names: Any,
+    switched_on: ArrayLike,
+    switched_off: ArrayLike,
+    metric: str,
+    lower_is_better: bool = True,
+    ax: Axes | None = None,
+) -> Figure:
+    """Each improvement's paired effect over seeds with its 95 % interval, switched on alone and off alone.
+
+    Parameters
+    ----------
+    names : sequence of str
+        One per ablation (``A`` of them).
+    switched_on, switched_off : (A, 3) array_like of float
+        ``(mean difference, interval low, interval high)`` of ``metric(study + it) − metric(study)`` and of
+        ``metric(best − it) − metric(best)``; a row of NaN where the variant did not run (drawn as nothing).
+        An interval that excludes zero is drawn filled, one that holds zero hollow.
+    metric : str
+        Axis label, e.g. ``"ATE RMSE (m)"``.
+    lower_is_better : bool
+        Which way the axis label says is better.
+    """
+    labels = list(names)
+    on = np.asarray(switched_on, dtype=np.float64).reshape(-1, 3) if len(labels) else np.zeros((0, 3))
+    off = np.asarray(switched_off, dtype=np.float64).reshape(-1, 3) if len(labels) else np.zeros((0, 3))
+    if on.shape != (len(labels), 3) or off.shape != (len(labels), 3):
+        raise ValueError(f"switched_on and switched_off need one (mean, low, high) per name ({len(labels)}), "
+                         f"got {on.shape}, {off.shape}")
+    fig, ax = _axes(ax, figsize=(7.0, 0.5 * len(labels) + 1.4))
+    y = np.arange(len(labels), dtype=np.float64)
+    for rows, dy, colour, label in ((on, -0.17, "tab:blue", "on alone: study + it − study"),
+                                    (off, 0.17, "tab:orange", "off alone: best − it − best")):
+        ok = np.isfinite(rows).all(axis=1)
+        decided = ok & ((rows[:, 1] > 0) | (rows[:, 2] < 0))
+        err = np.abs(rows[ok][:, 1:] - rows[ok][:, :1]).T
+        ax.errorbar(rows[ok, 0], y[ok] + dy, xerr=err, fmt="none", ecolor=colour, capsize=3, lw=1.2)
+        ax.plot(rows[decided, 0], y[decided] + dy, "o", color=colour, label=label)
+        ax.plot(rows[ok & ~decided, 0], y[ok & ~decided] + dy, "o", mfc="white", color=colour)
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    ax.set_yticks(y, labels)
+    ax.invert_yaxis()
+    ax.set_xlabel(f"change of {metric} ({'lower' if lower_is_better else 'higher'} is better); filled: interval excludes 0")
+    ax.legend(loc="best", fontsize="x-small")
+    ax.grid(axis="x", alpha=0.3)
+    return fig

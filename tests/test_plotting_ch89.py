@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 from pfslam.eval.ablation import Ablation, ablations, short, switched_off, switched_on
 from pfslam.eval.benchmark import FREIBURG_LOGS
 from pfslam.eval.metrics import Relations, relation_errors
-from pfslam.plotting import plot_ablation_bars, plot_relation, plot_relation_errors_vs_span, relation_scan_indices
+from pfslam.plotting import plot_ablation_bars, plot_ablation_intervals, plot_relation, plot_relation_errors_vs_span, relation_scan_indices
 from pfslam.eval.published import ODOMETRY_CHECK, PUBLISHED, published_rows
 from pfslam.slam import PROFILES, SlamConfig
 
@@ -96,6 +96,19 @@ def test_ablation_bars_show_changes_from_each_base():
     assert [round(b.get_width(), 6) for b in bars] == [-0.5, 0.0, 0.5, 1.0]  # NaN: no bar
     with pytest.raises(ValueError, match="one value per name"):
         plot_ablation_bars(["a"], [1.0, 2.0], [1.0], 1.0, 1.0, "m")
+
+
+def test_ablation_intervals_fill_only_the_decided_effects():
+    nan = float("nan")
+    fig = plot_ablation_intervals(["a", "b", "c"], [[-0.5, -0.7, -0.3], [0.1, -0.1, 0.3], [nan, nan, nan]],
+                                  [[0.2, 0.1, 0.4], [nan, nan, nan], [-0.1, -0.2, 0.05]], "m")
+    ax = fig.axes[0]
+    filled = [ln for ln in ax.get_lines() if ln.get_marker() == "o" and ln.get_markerfacecolor() != "white"]
+    hollow = [ln for ln in ax.get_lines() if ln.get_marker() == "o" and ln.get_markerfacecolor() == "white"]
+    assert sorted(round(x, 6) for ln in filled for x in ln.get_xdata()) == [-0.5, 0.2]  # intervals without 0
+    assert sorted(round(x, 6) for ln in hollow for x in ln.get_xdata()) == [-0.1, 0.1]
+    with pytest.raises(ValueError, match="one \\(mean, low, high\\) per name"):
+        plot_ablation_intervals(["a"], [[1.0, 0.0, 2.0], [1.0, 0.0, 2.0]], [[1.0, 0.0, 2.0]], "m")
 
 
 def test_published_table_covers_every_scored_log():
