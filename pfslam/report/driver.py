@@ -341,7 +341,8 @@ class Layout:
 
 
 def source_digest(layout: Layout, chapter: Chapter, parameters: Mapping[str, Any] | None = None) -> str:
-    """SHA-256 of what an execution depends on: the notebook, the package sources, data dir, parameters.
+    """SHA-256 of what an execution depends on: the notebook, the package sources, the committed sweeps,
+    data dir, parameters.
 
     Written as ``SOURCE_SHA256`` beside an execution's figures, so that the reproduction test can
     reuse a fresh ``make book`` execution instead of running the notebook a second time.
@@ -354,6 +355,10 @@ def source_digest(layout: Layout, chapter: Chapter, parameters: Mapping[str, Any
     for f in sorted(package.rglob("*")):
         if f.is_file() and f.suffix in {".py", ".json"} and "__pycache__" not in f.parts:
             h.update(str(f.relative_to(package)).encode() + b"\0" + f.read_bytes())
+    sweeps = layout.repo / "sweeps"  # committed sweep results that chapters read (chapters 9 and 11)
+    for f in sorted(sweeps.rglob("*")) if sweeps.is_dir() else []:
+        if f.is_file():
+            h.update(str(f.relative_to(layout.repo)).encode() + b"\0" + f.read_bytes())
     from ..data import data_dir
 
     h.update(json.dumps([str(data_dir()), os.environ.get("PFSLAM_SIM_DIR"), dict(parameters or {})], sort_keys=True).encode())
