@@ -697,7 +697,16 @@ def _chapter_of(run_name: str) -> str:
 
 
 def _fmt(v: float | None) -> str:
-    return "—" if v is None else f"{v:.4g}"
+    """A metric in a summary table: counts as integers (12886, not 1.289e+04), the rest to 4 digits.
+
+    >>> _fmt(12886.0), _fmt(0.0412345), _fmt(None), _fmt(123456.7)
+    ('12886', '0.04123', '—', '123457')
+    """
+    if v is None:
+        return "—"
+    from ..config import format_value
+
+    return format_value(float(v))
 
 
 def build_html(layout: Layout) -> None:
