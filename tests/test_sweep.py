@@ -316,3 +316,12 @@ def test_ablation_verdicts_only_where_the_interval_excludes_zero():
     assert effects["off"].verdict == "needed"
     few = {e.direction: e for e in ablation_effects(_ablation_table(-0.3, 0.2, seeds=3), group, ["ate_rmse_m"], 2000)}
     assert few["on"].verdict == "too few seeds (3)" and not few["off"].decided
+
+
+def test_a_setting_that_is_a_tuple_in_one_run_and_a_number_in_another_reads_back(tmp_path):
+    # sweeps/ablations.toml: motion.noise.std is (0.001, 0.001, 0.001) in best and 0.03 in study
+    sw.write_part(tmp_path, {"run_id": "a", "status": "ok", "param.motion.noise.std": "[0.001, 0.001, 0.001]", "ate_rmse_m": 0.1})
+    sw.write_part(tmp_path, {"run_id": "b", "status": "ok", "param.motion.noise.std": 0.03, "ate_rmse_m": 0.2})
+    table = sw.read_results(tmp_path)
+    assert table.column("param.motion.noise.std").to_pylist() == ["[0.001, 0.001, 0.001]", "0.03"]
+    assert table.column("ate_rmse_m").to_pylist() == [0.1, 0.2]

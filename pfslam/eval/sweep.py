@@ -480,8 +480,33 @@ def read_results(results: str | os.PathLike[str]) -> pa.Table:
     files = [path] if path.is_file() else sorted((path / PARTS).glob("*.parquet"))
     if not files:
         return pa.table({"run_id": pa.array([], pa.string()), "status": pa.array([], pa.string())})
-    table = pa.concat_tables([pq.read_table(f) for f in files], promote_options="permissive")
+    tables = _common_param_types([pq.read_table(f) for f in files])
+    table = pa.concat_tables(tables, promote_options="permissive")
     return table.sort_by("run_id")
+
+
+def _common_param_types(tables: list[pa.Table]) -> list[pa.Table]:
+    """A ``param.`` column that is text in some parts (a tuple, as JSON) and a number in others (a scalar
+    of the same setting, e.g. ``motion.noise.std`` = 0.03 beside [0.001, 0.001, 0.001]) becomes text in
+    all of them, the numbers written as JSON too; the types the parts agree on are kept."""
+    import pyarrow as pa
+
+    kinds: dict[str, set[str]] = {}
+    for t in tables:
+        for f in t.schema:
+            if f.name.startswith(PARAM_PREFIX) and not pa.types.is_null(f.type):
+                kinds.setdefault(f.name, set()).add("text" if pa.types.is_string(f.type) else "other")
+    mixed = {name for name, k in kinds.items() if k == {"text", "other"}}
+    if not mixed:
+        return tables
+    out = []
+    for t in tables:
+        for name in mixed & set(t.column_names):
+            if not pa.types.is_string(t.schema.field(name).type):
+                values = [None if v is None else json.dumps(v) for v in t.column(name).to_pylist()]
+                t = t.set_column(t.column_names.index(name), name, pa.array(values, pa.string()))
+        out.append(t)
+    return out
 
 
 def done_runs(results: str | os.PathLike[str]) -> set[str]:
