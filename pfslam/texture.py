@@ -172,16 +172,14 @@ def floor_pixels(depth_m: ArrayLike, calib: dict[str, Any], T_world_depth: Array
 
 
 @numba.njit(cache=True)
-def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
-                rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
-                zmin: float, zmax: float, floor_h: float, power: float,
-                x0: float, y0: float, res: float, sums: np.ndarray, wsum: np.ndarray, count: np.ndarray) -> int:
-    rows, cols = wsum.shape
+def _floor_samples(T_wd: np.ndarray, frames: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
+                   rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
+                   zmin: float, zmax: float, floor_h: float, x0: float, y0: float, res: float, rows: int, cols: int,
+                   cell: np.ndarray, colour: np.ndarray, z_out: np.ndarray, frame_out: np.ndarray) -> int:
+    """The floor samples of ``frames`` into ``cell``, ``colour``, ``z_out``, ``frame_out``; returns how many."""
     hr, wr = rgb.shape[1], rgb.shape[2]
-    n_floor = 0
-    for f in range(T_wd.shape[0]):
-        if not use[f]:
-            continue
+    n = 0
+    for f in frames:
         T = T_wd[f]
         g = rgb_index[f]
         d = depth[f]
@@ -209,17 +207,107 @@ def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth:
             r = int(np.floor((wy - y0) / res))
             if r < 0 or c < 0 or r >= rows or c >= cols:
                 continue
-            w = z ** -power
+            cell[n] = r * cols + c
             for ch in range(3):
-                sums[r, c, ch] += w * rgb[g, v, u, ch]
-            wsum[r, c] += w
-            count[r, c] += 1
-            n_floor += 1
-    return n_floor
+                colour[n, ch] = rgb[g, v, u, ch]
+            z_out[n] = z
+            frame_out[n] = f
+            n += 1
+    return n
+
+
+@dataclass(frozen=True, eq=False)
+class FloorSamples:
+    """Floor samples of RGB-D frames: one row per depth pixel kept as floor.
+
+    Attributes
+    ----------
+    cell : (S,) int64 — flat cell index ``row * cols + col`` on the grid
+    rgb : (S, 3) uint8 — registered colour
+    depth_m : (S,) float32 — the pixel's depth ``Z``
+    frame : (S,) int32 — index of the depth frame in the :class:`~pfslam.logs.rgbd.RgbdLog`
+    """
+
+    cell: NDArray[np.int64]
+    rgb: NDArray[np.uint8]
+    depth_m: NDArray[np.float32]
+    frame: NDArray[np.int32]
+
+
+#: Depth frames projected at a time: bounds the samples held in memory (256 reduced frames: 3.5 M samples, 66 MB).
+FRAMES_PER_CHUNK = 256
+
+
+def _frame_setup(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, frames: ArrayLike | None,
+                 head: ThorHead | None) -> tuple[F64, NDArray[np.int64], NDArray[np.bool_], dict[str, Any]]:
+    """Camera poses, colour frame of each depth frame, which frames to use, and the skip counts."""
+    pose_q, inside = interpolate_poses(stamps_s, pose, rgbd.depth_stamps_s)
+    position = {int(i): n for n, i in enumerate(rgbd.rgb_ids)}
+    rgb_index = np.array([position.get(int(i), -1) for i in rgbd.depth_ids], dtype=np.int64)
+    has_colour = rgb_index >= 0
+    wanted = np.ones(len(rgbd), dtype=bool)
+    if frames is not None:
+        wanted = np.zeros(len(rgbd), dtype=bool)
+        wanted[np.asarray(frames)] = True
+    use = inside & has_colour & wanted
+    info: dict[str, Any] = {"frames": int(len(rgbd)), "frames_used": int(use.sum()),
+                            "skipped_outside_trajectory": int(np.sum(wanted & ~inside)),
+                            "skipped_without_colour": int(np.sum(wanted & inside & ~has_colour))}
+    if not use.any():
+        raise ValueError(f"texture_map: no usable RGB-D frame ({info['skipped_outside_trajectory']} outside the "
+                         f"trajectory's {np.min(stamps_s):.3f} … {np.max(stamps_s):.3f} s, "
+                         f"{info['skipped_without_colour']} without a colour frame)")
+    T_wd = np.ascontiguousarray(camera_poses(pose_q, rgbd.depth_head_angles_rad, head))
+    return T_wd, rgb_index, use, info
+
+
+def _sample_chunks(rgbd: RgbdLog, T_wd: F64, rgb_index: NDArray[np.int64], use: NDArray[np.bool_], grid: GridSpec,
+                   config: TextureConfig) -> Any:
+    """Yield :class:`FloorSamples` of :data:`FRAMES_PER_CHUNK` used frames at a time."""
+    from .logs.rgbd import Intrinsics
+
+    k_d = Intrinsics.from_calib(rgbd.calib["depth"])
+    k_rgb = Intrinsics.from_calib(rgbd.calib["rgb"])
+    A = np.zeros((4, 4))
+    A[:3, :3] = rgbd.calib["R"]
+    A[:3, 3] = rgbd.calib["T_m"]
+    A[3, 3] = 1.0
+    depth = rgbd.depth_m.reshape(len(rgbd), -1)
+    rays = np.ascontiguousarray(k_d.pixel_rays())
+    rgb = rgbd.rgb if len(rgbd.rgb) else np.zeros((1, k_rgb.height_px, k_rgb.width_px, 3), dtype=np.uint8)
+    ids = np.flatnonzero(use)
+    for i0 in range(0, len(ids), FRAMES_PER_CHUNK):
+        chunk = ids[i0:i0 + FRAMES_PER_CHUNK]
+        cap = len(chunk) * len(rays)
+        cell = np.empty(cap, dtype=np.int64)
+        colour = np.empty((cap, 3), dtype=np.uint8)
+        z = np.empty(cap, dtype=np.float32)
+        frame = np.empty(cap, dtype=np.int32)
+        n = _floor_samples(T_wd, chunk, np.maximum(rgb_index, 0), depth, rgb, rays, A,
+                           k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
+                           config.floor_height_m, grid.x_min_m, grid.y_min_m, grid.resolution_m, grid.rows, grid.cols,
+                           cell, colour, z, frame)
+        yield FloorSamples(cell[:n], colour[:n], z[:n], frame[:n])
+
+
+def floor_samples(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec,
+                  config: TextureConfig | None = None, head: ThorHead | None = None,
+                  frames: ArrayLike | None = None) -> FloorSamples:
+    """Every floor sample of the frames of ``rgbd`` along a trajectory (what :func:`texture_map` averages).
+
+    The arguments are those of :func:`texture_map`. Memory: 19 bytes a sample (data_0: 8.8 M samples, 170 MB);
+    for studies of the cell rule, not for ``pfslam run``.
+    """
+    config = TextureConfig() if config is None else config
+    T_wd, rgb_index, use, _ = _frame_setup(rgbd, stamps_s, pose, frames, head)
+    parts = list(_sample_chunks(rgbd, T_wd, rgb_index, use, grid, config))
+    return FloorSamples(np.concatenate([p.cell for p in parts]), np.concatenate([p.rgb for p in parts]),
+                        np.concatenate([p.depth_m for p in parts]), np.concatenate([p.frame for p in parts]))
 
 
 def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec,
-                config: TextureConfig | None = None, head: ThorHead | None = None) -> TextureMap:
+                config: TextureConfig | None = None, head: ThorHead | None = None,
+                frames: ArrayLike | None = None) -> TextureMap:
     """Colour the floor cells of ``grid`` from the frames of ``rgbd`` along a trajectory.
 
     Parameters
@@ -232,12 +320,14 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     grid : GridSpec
     config : TextureConfig, optional
     head : ThorHead, optional
+    frames : (M,) array_like of int, optional
+        Use only these depth frames (indices into ``rgbd``); default all.
 
     Returns
     -------
     TextureMap
         ``info`` counts ``frames``, ``frames_used``, ``skipped_outside_trajectory``,
-        ``skipped_without_colour``, ``floor_points`` and gives ``wall_s``.
+        ``skipped_without_colour`` (of the frames asked for), ``floor_points`` and gives ``wall_s``.
 
     Raises
     ------
@@ -246,41 +336,24 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     """
     t_start = time.perf_counter()
     config = TextureConfig() if config is None else config
-    from .logs.rgbd import Intrinsics
-
-    k_d = Intrinsics.from_calib(rgbd.calib["depth"])
-    k_rgb = Intrinsics.from_calib(rgbd.calib["rgb"])
-    pose_q, inside = interpolate_poses(stamps_s, pose, rgbd.depth_stamps_s)
-    position = {int(i): n for n, i in enumerate(rgbd.rgb_ids)}
-    rgb_index = np.array([position.get(int(i), -1) for i in rgbd.depth_ids], dtype=np.int64)
-    has_colour = rgb_index >= 0
-    use = inside & has_colour
-    info: dict[str, Any] = {"frames": int(len(rgbd)), "frames_used": int(use.sum()),
-                            "skipped_outside_trajectory": int(np.sum(~inside)),
-                            "skipped_without_colour": int(np.sum(inside & ~has_colour))}
-    if not use.any():
-        raise ValueError(f"texture_map: no usable RGB-D frame ({info['skipped_outside_trajectory']} outside the "
-                         f"trajectory's {np.min(stamps_s):.3f} … {np.max(stamps_s):.3f} s, "
-                         f"{info['skipped_without_colour']} without a colour frame)")
-    T_wd = np.ascontiguousarray(camera_poses(pose_q, rgbd.depth_head_angles_rad, head))
-    A = np.zeros((4, 4))
-    A[:3, :3] = rgbd.calib["R"]
-    A[:3, 3] = rgbd.calib["T_m"]
-    A[3, 3] = 1.0
-    sums = np.zeros(grid.shape + (3,), dtype=np.float64)
-    wsum = np.zeros(grid.shape, dtype=np.float64)
-    count = np.zeros(grid.shape, dtype=np.int64)
-    depth = np.ascontiguousarray(rgbd.depth_m.reshape(len(rgbd), -1))
-    rgb = rgbd.rgb if len(rgbd.rgb) else np.zeros((1, k_rgb.height_px, k_rgb.width_px, 3), dtype=np.uint8)
-    n = _accumulate(T_wd, use, np.maximum(rgb_index, 0), depth, rgb, np.ascontiguousarray(k_d.pixel_rays()), A,
-                    k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
-                    config.floor_height_m, float(config.depth_power), grid.x_min_m, grid.y_min_m,
-                    grid.resolution_m, sums, wsum, count)
+    T_wd, rgb_index, use, info = _frame_setup(rgbd, stamps_s, pose, frames, head)
+    n_cells = grid.rows * grid.cols
+    sums = np.zeros((n_cells, 3), dtype=np.float64)
+    wsum = np.zeros(n_cells, dtype=np.float64)
+    count = np.zeros(n_cells, dtype=np.int64)
+    n = 0
+    for s in _sample_chunks(rgbd, T_wd, rgb_index, use, grid, config):
+        w = s.depth_m.astype(np.float64) ** -float(config.depth_power)
+        wsum += np.bincount(s.cell, w, minlength=n_cells)
+        for ch in range(3):
+            sums[:, ch] += np.bincount(s.cell, w * s.rgb[:, ch], minlength=n_cells)
+        count += np.bincount(s.cell, minlength=n_cells)
+        n += len(s.cell)
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(wsum[..., None] > 0, sums / wsum[..., None], 0.0).astype(np.float32)
+        mean = np.where(wsum[:, None] > 0, sums / wsum[:, None], 0.0).astype(np.float32)
     info["floor_points"] = int(n)
     info["wall_s"] = round(time.perf_counter() - t_start, 3)
-    return TextureMap(grid, mean, wsum, count, info)
+    return TextureMap(grid, mean.reshape(grid.shape + (3,)), wsum.reshape(grid.shape), count.reshape(grid.shape), info)
 
 
 def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float32]:
