@@ -245,6 +245,8 @@ def _write_report(
     from .texture import write_texture_outputs  # texture.png and texture_* when the data set has RGB-D
 
     m.update(write_texture_outputs(log, stamps, est, out, truth=truth))
+    if "texture_error" in m:  # RGB-D frames that could not be used: said once, the run's outputs kept
+        m["warnings"].append(m["texture_error"])
     (out / "metrics.json").write_text(json.dumps(json_safe(m), indent=2, allow_nan=False) + "\n")
     return m
 
@@ -447,5 +449,8 @@ def main(args: argparse.Namespace) -> int:
     for w in m["warnings"][len(log.info.get("warnings", [])) :]:
         warn(w)
     print(_summary(m))
-    print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json, config.toml", file=sys.stderr)
+    if "texture_error" not in m:
+        print(f"pfslam: {m['texture']}", file=sys.stderr)  # where the RGB-D frames were looked for, or what was used
+    extra = ", texture.png" if "texture_info" in m else ""
+    print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json, config.toml{extra}", file=sys.stderr)
     return 0

@@ -407,34 +407,73 @@ def texture_metrics(tmap: TextureMap, true_rgb: ArrayLike, true_floor: ArrayLike
 # --- pfslam run ------------------------------------------------------------------------------------
 
 
+def rgbd_place(log: ScanLog) -> tuple[Path | None, int | None]:
+    """Where ``log``'s RGB-D frames would be: the folder and the data set number ``K`` of ``DEPTH_K.mat``.
+
+    The folder is ``log.info["dataset_dir"]`` (a simulated data set, :func:`pfslam.sim.make.load_dataset`),
+    else the folder of ``log.info["lidar_file"]`` (``pfslam run --lidar``: the course put ``DEPTH_K.mat``,
+    ``RGB_K_j.mat`` and ``cameraParam/`` beside ``train_lidarK.mat``); ``K`` comes from the log's name
+    ``data_K`` (:func:`pfslam.logs.thor.load_thor` names ``train_lidarK.mat`` so). Either is ``None``
+    when unknown (a planar log; a lidar file named otherwise).
+    """
+    folder = log.info.get("dataset_dir")
+    if folder is None and log.info.get("lidar_file") is not None:
+        folder = str(Path(log.info["lidar_file"]).parent)
+    k = None
+    if log.name.startswith("data_") and log.name[len("data_"):].isdigit():
+        k = int(log.name[len("data_"):])
+    return (None if folder is None else Path(folder)), k
+
+
 def find_rgbd(log: ScanLog) -> tuple[Path, int] | None:
-    """The folder and data set number of ``log``'s RGB-D frames, or ``None`` (``log.info["dataset_dir"]``
-    set by :func:`pfslam.sim.make.load_dataset`, holding ``DEPTH_K.mat``)."""
+    """The folder and data set number of ``log``'s RGB-D frames (:func:`rgbd_place`) when ``DEPTH_K.mat``
+    is there, else ``None``."""
     from .logs.rgbd import has_rgbd
 
-    folder = log.info.get("dataset_dir")
-    if folder is None or not log.name.startswith("data_"):
+    folder, k = rgbd_place(log)
+    if folder is None or k is None:
         return None
-    try:
-        k = int(log.name.split("_", 1)[1])
-    except ValueError:
-        return None
-    return (Path(folder), k) if has_rgbd(folder, k) else None
+    return (folder, k) if has_rgbd(folder, k) else None
+
+
+def no_rgbd_reason(log: ScanLog) -> str:
+    """One sentence for ``metrics.json["texture"]`` saying why ``log`` has no texture map."""
+    folder, k = rgbd_place(log)
+    if folder is None:
+        return f"{log.name}: no RGB-D frames (only THOR data sets have them: the study's data_0, data_3 and data_4); no texture map"
+    if k is None:
+        return (f"{log.name}: no RGB-D frames looked for: the lidar file is not named train_lidarK.mat, so the "
+                f"DEPTH_K.mat beside it is unknown; no texture map")
+    return (f"{log.name}: no RGB-D frames ({folder / f'DEPTH_{k}.mat'} does not exist; the study's data_0, data_3 and "
+            f"data_4 have them); no texture map")
 
 
 def write_texture_outputs(log: ScanLog, stamps_s: ArrayLike, pose: ArrayLike, out_dir: str | Path,
                           truth: Any = None, config: TextureConfig | None = None) -> dict[str, Any]:
     """``pfslam run``'s texture step: ``texture.png`` and the ``texture_*`` metrics, when the data set has RGB-D.
 
-    Returns the entries for ``metrics.json``: without RGB-D only ``texture`` (a sentence saying so);
-    with it ``texture_psnr_db``, ``texture_delta_e``, ``texture_coverage`` (filter's poses),
-    ``texture_true_pose_psnr_db``, ``texture_true_pose_delta_e`` (the same frames on the true poses, when
-    the data set has ground truth), ``texture_wall_s`` and ``texture_info`` (frame counts).
+    Returns the entries for ``metrics.json``: without RGB-D only ``texture`` (a sentence saying why,
+    :func:`no_rgbd_reason`); with it ``texture`` (what was used), ``texture_psnr_db``, ``texture_delta_e``,
+    ``texture_coverage`` (filter's poses, when the folder has ``texture_truth.npz``),
+    ``texture_true_pose_psnr_db``, ``texture_true_pose_delta_e``, ``texture_true_pose_coverage`` (the same
+    frames on the true poses, when the data set has ground truth), ``texture_wall_s`` and ``texture_info``
+    (frame counts, what the reader skipped). RGB-D files that cannot be used at all (no calibration, an
+    unreadable ``DEPTH_K.mat``, no frame inside the trajectory or with colour) do not fail the run: ``texture``
+    says why and ``texture_error`` holds the message (``pfslam run`` prints it as a warning).
     """
     found = find_rgbd(log)
     if found is None:
-        return {"texture": f"{log.name}: no RGB-D frames (the study's data_0, data_3 and data_4 have them); no texture map"}
+        return {"texture": no_rgbd_reason(log)}
     folder, k = found
+    try:
+        return _texture_outputs(log, folder, k, stamps_s, pose, out_dir, truth, config)
+    except (OSError, ValueError) as e:  # one clear message; the SLAM outputs are kept
+        msg = f"{log.name}: RGB-D frames in {folder} but no texture map: {e}"
+        return {"texture": msg, "texture_error": msg}
+
+
+def _texture_outputs(log: ScanLog, folder: Path, k: int, stamps_s: ArrayLike, pose: ArrayLike, out_dir: str | Path,
+                     truth: Any, config: TextureConfig | None) -> dict[str, Any]:
     from .logs.rgbd import read_rgbd
     from .plotting_texture import plot_texture_map
 
@@ -450,7 +489,7 @@ def write_texture_outputs(log: ScanLog, stamps_s: ArrayLike, pose: ArrayLike, ou
     grid = ref[0] if ref is not None else _grid_around(np.asarray(pose))
     tmap = texture_map(rgbd, stamps_s, pose, grid, config)
     m["texture_wall_s"] = round(t_read + tmap.info["wall_s"], 3)
-    m["texture_info"] = {**tmap.info, "reader": rgbd.info}
+    m["texture_info"] = {**tmap.info, "read_s": round(t_read, 3), "reader": rgbd.info}
     if ref is not None:
         s = texture_metrics(tmap, ref[1], ref[2])
         m.update(texture_psnr_db=s["psnr_db"], texture_delta_e=s["delta_e_mean"], texture_coverage=s["coverage"])

@@ -206,3 +206,20 @@ def test_a_data_set_made_again_keeps_no_old_frames(tmp_path, monkeypatch):
     assert not (d / "RGB_3_7.mat").exists() and sorted(p.name for p in d.glob("RGB_3_*.mat")) == ["RGB_3_1.mat"]
     simulate("data_3", tmp_path, seed=0, max_scans=40, overview=False, rgbd=False)
     assert not (d / "DEPTH_3.mat").exists() and not list(d.glob("RGB_3_*.mat"))
+
+
+def test_frames_of_the_wrong_size_are_skipped_and_counted(tmp_path):
+    from pfslam.logs.rgbd import _frames_cell
+
+    t, depth, rgb, head, _ = _write(tmp_path, n=4)
+    ids, odom = np.arange(4), np.zeros((4, 3))
+    bad_depth = [depth[0], np.zeros((5, 8), np.uint16), depth[2], depth[3]]  # frame 1: a row short
+    scipy.io.savemat(tmp_path / "DEPTH_0.mat", {"DEPTH": _frames_cell("depth", t, ids, head, odom, bad_depth, "depth")})
+    bad_rgb = [rgb[0], rgb[1], rgb[2], rgb[3][:, :, :1].copy()]  # frame 3: one channel
+    scipy.io.savemat(tmp_path / "RGB_0_1.mat", {"RGB": _frames_cell("rgb", t, ids, head, odom, bad_rgb, "image")})
+    r = read_rgbd(tmp_path, 0)
+    assert (r.info["depth_frames_bad_shape"], r.info["rgb_frames_bad_shape"]) == (1, 1)
+    assert r.depth_ids.tolist() == [0, 2, 3] and r.rgb_ids.tolist() == [0, 1, 2]
+    scipy.io.savemat(tmp_path / "DEPTH_0.mat", {"DEPTH": _frames_cell("depth", t[:1], ids[:1], head, odom, bad_depth[1:2], "depth")})
+    with pytest.raises(ValueError, match="no depth frame of 6 x 8 pixels"):
+        read_rgbd(tmp_path, 0)

@@ -169,7 +169,11 @@ def test_command_on_thor_files(tiny, tmp_path, capsys):
     m = json.loads((out / "metrics.json").read_text())
     assert m["scans"] == 40 and m["particles"] == 20 and m["profile"] == "study"
     assert m["config"]["motion"]["noise"]["std"] == 0.001 and "ate_rmse_m" not in m  # no truth for real THOR files
-    assert "40 scans, 20 particles" in capsys.readouterr().out  # the summary line
+    captured = capsys.readouterr()
+    assert "40 scans, 20 particles" in captured.out  # the summary line
+    # the RGB-D frames were looked for beside the lidar file, and their absence said
+    assert f"{tmp_path / 'DEPTH_9.mat'} does not exist" in m["texture"] and "no texture map" in captured.err
+    assert not (out / "texture.png").exists()
     # the configuration written beside the metrics runs the same again with --config
     again = tmp_path / "again"
     argv2 = ["--lidar", str(lidar), "--joint", str(joint), "--out", str(again), "--config", str(out / "config.toml"),
@@ -202,3 +206,43 @@ def test_command_on_a_simulated_data_set(tmp_path, capsys):
     assert (out / "error.png").exists() and (out / "map_scan000000.png").exists() and (out / "map_scan000119.png").exists()
     text = capsys.readouterr().out
     assert "ATE RMSE" in text and "map F1" in text
+
+
+def _rgbd_beside(folder, stamps, k=9):
+    """RGB-D frames in the course layout for the tiny log: a camera looking down at a uniform floor."""
+    from pfslam.logs.rgbd import Intrinsics, write_camera_params, write_depth_mat, write_rgb_mats
+
+    cam = Intrinsics(30.0, 30.0, 19.5, 14.5, 40, 30)
+    n = len(stamps)
+    head = np.tile([0.0, np.pi / 2], (n, 1))  # head pitched down: the Kinect looks at the floor 1.26 m below
+    write_depth_mat(folder / f"DEPTH_{k}.mat", stamps, np.arange(n), head, np.zeros((n, 3)),
+                    np.full((n, cam.height_px, cam.width_px), 1260, np.uint16))
+    write_rgb_mats(folder, k, stamps, np.arange(n), head, np.zeros((n, 3)),
+                   np.full((n, cam.height_px, cam.width_px, 3), [200, 100, 50], np.uint8))
+    write_camera_params(folder, cam.as_calib(), cam.as_calib(), np.eye(3), np.zeros(3))
+
+
+def test_command_on_thor_files_maps_the_rgbd_frames_beside_them(tiny, tmp_path, capsys):
+    log, _ = tiny
+    delta = np.zeros((N_SCANS, 3))
+    delta[1:] = np.diff(log.odom_pose, axis=0)
+    lidar = write_lidar_mat(tmp_path / "train_lidar9.mat", log.stamps_s, log.ranges_m, delta)
+    joint = write_joint_mat(tmp_path / "train_joint9.mat", np.linspace(999.0, 1003.0, 200), np.zeros((2, 200)))
+    # ten frames inside the 40 scans' second, one after it (skipped and counted)
+    _rgbd_beside(tmp_path, np.r_[1000.05 + 0.09 * np.arange(10), 1005.0])
+    argv = ["--lidar", str(lidar), "--joint", str(joint), "--profile", "study", "--particles", "20",
+            "--noise", "0.001", "--max-scans", "40", "--no-progress"]
+    assert main(_parse(argv + ["--out", str(tmp_path / "out")])) == 0
+    m = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert m["texture"] == f"texture map from 11 RGB-D frames of {tmp_path}" and (tmp_path / "out" / "texture.png").exists()
+    assert m["texture_info"]["frames_used"] == 10 and m["texture_info"]["skipped_outside_trajectory"] == 1
+    assert "texture_psnr_db" not in m  # real THOR files have no true floor texture
+    assert "texture.png" in capsys.readouterr().err
+    # an unreadable DEPTH file: one clear warning, and the run's other outputs are kept
+    d = tmp_path / "DEPTH_9.mat"
+    d.write_bytes(d.read_bytes()[:500])
+    assert main(_parse(argv + ["--out", str(tmp_path / "out2")])) == 0
+    m2 = json.loads((tmp_path / "out2" / "metrics.json").read_text())
+    assert "cannot read the depth frames" in m2["texture"] and m2["texture"] in m2["warnings"]
+    assert (tmp_path / "out2" / "map.png").exists() and not (tmp_path / "out2" / "texture.png").exists()
+    assert "pfslam: warning: data_9: RGB-D frames in" in capsys.readouterr().err
