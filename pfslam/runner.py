@@ -13,6 +13,9 @@ Writes into ``--out``:
 * ``trajectory.tum`` — the estimate after each scan (TUM format, for ``evo`` and ``pfslam evaluate``);
 * ``map.pgm`` + ``map.yaml`` — the map for ROS ``map_server``;
 * ``neff.png`` and, with ground truth, ``error.png`` (error over time);
+* ``texture.png`` when the data set has RGB-D frames: a simulated data_0, data_3 or data_4, or
+  ``DEPTH_K.mat``, ``RGB_K_j.mat`` and ``cameraParam/`` beside ``--lidar train_lidarK.mat`` (the course's
+  layout; :func:`pfslam.texture.write_texture_outputs`); the command says where it looked;
 * ``metrics.json`` — see :func:`write_report`.
 
 The options and ``--out`` are checked before the log is read (:func:`config_from_args`,

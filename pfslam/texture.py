@@ -14,15 +14,34 @@ For each depth frame at stamp ``t`` (:class:`~pfslam.logs.rgbd.RgbdLog`):
 5. points with ``|z_w| <= floor_height_m`` are floor; each colours the grid cell under it.
 
 The cell's colour is a **weighted mean** of its samples with weight ``1 / Z²``
-(:attr:`TextureConfig.depth_power` = 2; 0 is the plain running mean). The justification: a far sample is worse
-on every count — its pixel covers ``Z²`` more floor (so it blurs the pattern over neighbouring cells),
-its depth noise grows like ``Z²`` (so it lands in the wrong cell more often), and a heading error moves
-it by ``Z`` times the error. ``1 / Z²`` is the inverse of the footprint area, the weight that makes
-every square metre of floor seen count alike. Measured on data_0 with the true poses it is a small gain:
-35.9 dB against 35.7 dB for the plain mean (ΔE 0.77 against 0.80); higher powers change nothing more.
+(:attr:`TextureConfig.depth_power` = 2; 0 is the plain running mean).
 
-The kernel is one numba loop over all pixels of all frames (about 43 M pixels for data_0), which
-accumulates weighted sums; the mean is their ratio.
+*The error model.* A sample's colour is the floor's colour at a point displaced from the true one by
+(i) the pixel's footprint on the floor, whose side grows like ``Z / f`` (area ``Z²``), (ii) the depth noise,
+``σ_Z ∝ Z²`` along the ray, and (iii) the pose error of its frame, ``δ_xy + δθ · ρ`` (``ρ`` the point's
+horizontal distance from the body). The weighted mean's optimal weight is the inverse of a sample's error
+variance; (i) and the heading term of (iii) both grow like ``Z²`` (``ρ ≈ Z`` over the floor), so ``1 / Z²``
+is that inverse (and the weight that makes every square metre of floor seen count alike). The translation
+``δ_xy``, though, is the same for every pixel of a frame and, since the filter's error drifts slowly, for
+the frames of the next tens of seconds: no per-sample weight can average it out, and a weight or a
+selection rule can only help a cell also seen from a better pose.
+
+*Measured* (``scripts/texture_study.py``, ``best`` with 2,000 particles, cached trajectories; PSNR from the
+true / the filter's poses). data_0: plain mean 35.87 / 32.96 dB, ``1 / Z²`` 36.05 / 33.00, ``1 / Z⁴``
+36.11 / 33.00, ``1 / Z⁸`` 36.05 / 32.93; the weighted median per channel (robust to outliers) 35.82 /
+32.88; the nearest view only (per cell the samples within one cell of the smallest ``ρ``: the smallest
+expected displacement) 34.22 / 31.93. None closes the 3.05 dB gap because the filter's error there is a
+translation: heading rms 0.11° (under 1 cm at 4.5 m), translation rms 3.3 cm in two stretches of about
+5 cm along a corridor; with the filter's heading and the true ``x, y`` the map reaches 36.01 dB, with the
+true heading and the filter's ``x, y`` 32.82 dB. Of the 62.7 k floor cells seen from a frame with a
+translation error of 2.5 cm or more, only 6.2 k are also seen from one under 1 cm, so even weighting each
+frame by its *true* pose error (``Z⁻² / (e² + s²)``, s = 0.5–2 cm, an oracle) gives 33.04–33.05 dB. Over the
+cells seen only from frames whose error is under 2.5 cm the gap is 0.73 dB (33.51 / 32.78 dB). The gap is
+the filter's; it takes better poses (a smoother or a pose graph), not a cell rule.
+
+Frames are projected :data:`FRAMES_PER_CHUNK` at a time by one numba kernel (:func:`floor_samples` returns
+the samples themselves, for studies of the cell rule) and accumulated into per-cell weighted sums; the mean
+is their ratio. data_0 (3,222 frames, 8.8 M floor samples): 0.5 s of CPU per map, 4 s to read the files.
 
 Metrics (:func:`texture_metrics`) against the true floor texture on the same grid, over the observed
 floor cells: PSNR (dB, on 0–255 RGB) and the mean CIE76 colour difference ΔE in CIELAB (D65); the
@@ -216,6 +235,19 @@ def _floor_samples(T_wd: np.ndarray, frames: np.ndarray, rgb_index: np.ndarray, 
     return n
 
 
+@numba.njit(cache=True)
+def _accumulate(cell: np.ndarray, colour: np.ndarray, z: np.ndarray, power: float, sums: np.ndarray,
+                wsum: np.ndarray, count: np.ndarray) -> None:
+    """Add samples with weight ``z^-power`` to the flat per-cell sums (one pass; bincount takes five)."""
+    for i in range(cell.shape[0]):
+        w = float(z[i]) ** -power
+        c = cell[i]
+        for ch in range(3):
+            sums[c, ch] += w * colour[i, ch]
+        wsum[c] += w
+        count[c] += 1
+
+
 @dataclass(frozen=True, eq=False)
 class FloorSamples:
     """Floor samples of RGB-D frames: one row per depth pixel kept as floor.
@@ -343,11 +375,7 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     count = np.zeros(n_cells, dtype=np.int64)
     n = 0
     for s in _sample_chunks(rgbd, T_wd, rgb_index, use, grid, config):
-        w = s.depth_m.astype(np.float64) ** -float(config.depth_power)
-        wsum += np.bincount(s.cell, w, minlength=n_cells)
-        for ch in range(3):
-            sums[:, ch] += np.bincount(s.cell, w * s.rgb[:, ch], minlength=n_cells)
-        count += np.bincount(s.cell, minlength=n_cells)
+        _accumulate(s.cell, s.rgb, s.depth_m, float(config.depth_power), sums, wsum, count)
         n += len(s.cell)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(wsum[:, None] > 0, sums / wsum[:, None], 0.0).astype(np.float32)
