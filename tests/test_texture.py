@@ -174,3 +174,19 @@ def test_a_missing_colour_file_leaves_its_depth_frames_without_colour(tmp_path):
     (tmp_path / "RGB_0_1.mat").unlink()
     tm = texture_map(read_rgbd(tmp_path, 0), [0.0, 100.0], [[0, 0, 0], [0, 0, 0]], GRID)
     assert tm.info["skipped_without_colour"] == RGB_FRAMES_PER_FILE and tm.info["frames_used"] == 5
+
+
+def test_floor_samples_are_what_the_map_averages_and_frames_choose_a_subset():
+    from pfslam.texture import floor_samples
+
+    images = np.concatenate([_uniform([200, 0, 0]), _uniform([0, 0, 100])])
+    log = _log(images, [0.2, 0.6], depth=np.float32(1.26))
+    pose = [[0, 0, 0], [0.5, 0, 0]]
+    s = floor_samples(log, [0.0, 1.0], pose, GRID)
+    tm = texture_map(log, [0.0, 1.0], pose, GRID)
+    assert len(s.cell) == tm.info["floor_points"] == 2 * K.width_px * K.height_px
+    assert sorted(set(s.frame.tolist())) == [0, 1] and np.all(s.depth_m == np.float32(1.26))
+    np.testing.assert_array_equal(np.bincount(s.cell, minlength=GRID.rows * GRID.cols), tm.count.ravel())
+    only_second = texture_map(log, [0.0, 1.0], pose, GRID, frames=[1])
+    assert only_second.info["frames_used"] == 1
+    np.testing.assert_allclose(only_second.rgb[only_second.observed], [[0, 0, 100]] * int(only_second.observed.sum()))
