@@ -37,7 +37,11 @@ true heading and the filter's ``x, y`` 32.82 dB. Of the 62.7 k floor cells seen 
 translation error of 2.5 cm or more, only 6.2 k are also seen from one under 1 cm, so even weighting each
 frame by its *true* pose error (``Z⁻² / (e² + s²)``, s = 0.5–2 cm, an oracle) gives 33.04–33.05 dB. Over the
 cells seen only from frames whose error is under 2.5 cm the gap is 0.73 dB (33.51 / 32.78 dB). The gap is
-the filter's; it takes better poses (a smoother or a pose graph), not a cell rule.
+the filter's; it takes better poses (a smoother or a pose graph), not a cell rule. data_3 (filter
+translation rms 7 mm): 31.01 / 30.85 dB with ``1 / Z²``, the other rules within 0.6 dB, none better than
+0.11 dB. data_4 (the filter 0.2–1.4 m off after t ≈ 280 s): 35.03 / 18.10 dB, every rule 17.9–18.2 dB; over
+the cells seen only from frames under 2.5 cm (5.4 % of the floor) 38.22 / 38.74 dB, under 10 cm (40 %)
+35.37 / 30.65 dB.
 
 Frames are projected :data:`FRAMES_PER_CHUNK` at a time by one numba kernel (:func:`floor_samples` returns
 the samples themselves, for studies of the cell rule) and accumulated into per-cell weighted sums; the mean
