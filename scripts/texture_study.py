@@ -69,6 +69,29 @@ def rule_colours(s: FloorSamples, grid: GridSpec, body_xy: np.ndarray) -> tuple[
     return cell[starts], out
 
 
+def truth_for(stamps_s: np.ndarray, truth: object) -> np.ndarray:
+    """``(K, 3)`` true poses at the trajectory's stamps (interpolated)."""
+    return interpolate_poses(truth.stamps_s, truth.pose, stamps_s)[0]  # type: ignore[attr-defined]
+
+
+def oracle(s: FloorSamples, e_xy: np.ndarray, truth_flat: np.ndarray, floor_flat: np.ndarray) -> None:
+    """The bound of any rule that weights frames by their pose error: weights from the *true* error ``e``
+    of each frame, ``Z⁻² / (e² + s²)``; and how many cells seen from a bad frame a good one also sees."""
+    z = s.depth_m.astype(np.float64)
+    e = e_xy[s.frame]
+    n = len(truth_flat)
+    for s0 in (0.005, 0.01, 0.02):
+        w = z**-2 / (e**2 + s0**2)
+        ws = np.bincount(s.cell, w, minlength=n)
+        col = np.stack([np.bincount(s.cell, w * s.rgb[:, c], minlength=n) for c in range(3)], axis=1)
+        sel = (ws > 0) & floor_flat
+        print(f"   filter poses, oracle weight Z^-2 / (e² + {s0}²): {_psnr(col[sel] / ws[sel, None], truth_flat[sel]):.2f} dB")
+    bad = np.bincount(s.cell, (e >= 0.025).astype(np.float64), minlength=n) > 0
+    good = np.bincount(s.cell, (e < 0.01).astype(np.float64), minlength=n) > 0
+    print(f"   floor cells seen from a frame with error >= 2.5 cm: {np.sum(bad & floor_flat)}, of which also from one "
+          f"under 1 cm: {np.sum(bad & good & floor_flat)}")
+
+
 def study(dataset: str, data_dir: Path, runs: Path, thresholds_m: tuple[float, ...]) -> None:
     folder = data_dir / dataset
     rgbd = read_rgbd(folder, int(dataset.split("_")[1]))
@@ -95,11 +118,19 @@ def study(dataset: str, data_dir: Path, runs: Path, thresholds_m: tuple[float, .
         sel = floor_flat[cells]
         for name, colour in rules.items():
             print(f"   {label:>6} poses, {name:>30}: {_psnr(colour[sel], truth_flat[cells[sel]]):.2f} dB")
+        if label == "filter":
+            oracle(s, e_xy, truth_flat, floor_flat)
     maps = {"true": texture_map(rgbd, truth.stamps_s, truth.pose, grid), "filter": texture_map(rgbd, st, est, grid)}
     for name, m in maps.items():
         sc = texture_metrics(m, true_rgb, floor)
         print(f"   default rule, {name:>6} poses: PSNR {sc['psnr_db']:.2f} dB, ΔE {sc['delta_e_mean']:.2f}, "
               f"coverage {100 * sc['coverage']:.1f} %")
+    # which part of the pose error costs the PSNR: the filter's heading on the true x, y, and the reverse
+    est_on_truth = truth_for(st, truth)
+    for name, mixed in {"filter heading, true x, y": np.c_[est_on_truth[:, :2], est[:, 2]],
+                        "true heading, filter x, y": np.c_[est[:, :2], est_on_truth[:, 2]]}.items():
+        sc = texture_metrics(texture_map(rgbd, st, mixed, grid), true_rgb, floor)
+        print(f"   {name}: PSNR {sc['psnr_db']:.2f} dB")
     for thr in thresholds_m:
         good = np.flatnonzero(e_xy < thr)
         bad = np.flatnonzero(e_xy >= thr)
