@@ -13,6 +13,9 @@ Writes into ``--out``:
 * ``trajectory.tum`` — the estimate after each scan (TUM format, for ``evo`` and ``pfslam evaluate``);
 * ``map.pgm`` + ``map.yaml`` — the map for ROS ``map_server``;
 * ``neff.png`` and, with ground truth, ``error.png`` (error over time);
+* ``texture.png`` when the data set has RGB-D frames: a simulated data_0, data_3 or data_4, or
+  ``DEPTH_K.mat``, ``RGB_K_j.mat`` and ``cameraParam/`` beside ``--lidar train_lidarK.mat`` (the course's
+  layout; :func:`pfslam.texture.write_texture_outputs`); the command says where it looked;
 * ``metrics.json`` — see :func:`write_report`.
 
 The options and ``--out`` are checked before the log is read (:func:`config_from_args`,
@@ -265,6 +268,8 @@ def _write_report(
     from .texture import write_texture_outputs  # texture.png and texture_* when the data set has RGB-D
 
     m.update(write_texture_outputs(log, stamps, est, out, truth=truth))
+    if "texture_error" in m:  # RGB-D frames that could not be used: said once, the run's outputs kept
+        m["warnings"].append(m["texture_error"])
     (out / "metrics.json").write_text(json.dumps(json_safe(m), indent=2, allow_nan=False) + "\n")
     return m
 
@@ -467,5 +472,8 @@ def main(args: argparse.Namespace) -> int:
     for w in m["warnings"][len(log.info.get("warnings", [])) :]:
         warn(w)
     print(_summary(m))
-    print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json, config.toml", file=sys.stderr)
+    if "texture_error" not in m:
+        print(f"pfslam: {m['texture']}", file=sys.stderr)  # where the RGB-D frames were looked for, or what was used
+    extra = ", texture.png" if "texture_info" in m else ""
+    print(f"wrote {args.out}/map.png, trajectory.tum, map.pgm, map.yaml, metrics.json, config.toml{extra}", file=sys.stderr)
     return 0

@@ -14,15 +14,38 @@ For each depth frame at stamp ``t`` (:class:`~pfslam.logs.rgbd.RgbdLog`):
 5. points with ``|z_w| <= floor_height_m`` are floor; each colours the grid cell under it.
 
 The cell's colour is a **weighted mean** of its samples with weight ``1 / Z²``
-(:attr:`TextureConfig.depth_power` = 2; 0 is the plain running mean). The justification: a far sample is worse
-on every count — its pixel covers ``Z²`` more floor (so it blurs the pattern over neighbouring cells),
-its depth noise grows like ``Z²`` (so it lands in the wrong cell more often), and a heading error moves
-it by ``Z`` times the error. ``1 / Z²`` is the inverse of the footprint area, the weight that makes
-every square metre of floor seen count alike. Measured on data_0 with the true poses it is a small gain:
-35.9 dB against 35.7 dB for the plain mean (ΔE 0.77 against 0.80); higher powers change nothing more.
+(:attr:`TextureConfig.depth_power` = 2; 0 is the plain running mean).
 
-The kernel is one numba loop over all pixels of all frames (about 43 M pixels for data_0), which
-accumulates weighted sums; the mean is their ratio.
+*The error model.* A sample's colour is the floor's colour at a point displaced from the true one by
+(i) the pixel's footprint on the floor, whose side grows like ``Z / f`` (area ``Z²``), (ii) the depth noise,
+``σ_Z ∝ Z²`` along the ray, and (iii) the pose error of its frame, ``δ_xy + δθ · ρ`` (``ρ`` the point's
+horizontal distance from the body). The weighted mean's optimal weight is the inverse of a sample's error
+variance; (i) and the heading term of (iii) both grow like ``Z²`` (``ρ ≈ Z`` over the floor), so ``1 / Z²``
+is that inverse (and the weight that makes every square metre of floor seen count alike). The translation
+``δ_xy``, though, is the same for every pixel of a frame and, since the filter's error drifts slowly, for
+the frames of the next tens of seconds: no per-sample weight can average it out, and a weight or a
+selection rule can only help a cell also seen from a better pose.
+
+*Measured* (``scripts/texture_study.py``, ``best`` with 2,000 particles, cached trajectories; PSNR from the
+true / the filter's poses). data_0: plain mean 35.87 / 32.96 dB, ``1 / Z²`` 36.05 / 33.00, ``1 / Z⁴``
+36.11 / 33.00, ``1 / Z⁸`` 36.05 / 32.93; the weighted median per channel (robust to outliers) 35.82 /
+32.88; the nearest view only (per cell the samples within one cell of the smallest ``ρ``: the smallest
+expected displacement) 34.22 / 31.93. None closes the 3.05 dB gap because the filter's error there is a
+translation: heading rms 0.11° (under 1 cm at 4.5 m), translation rms 3.3 cm in two stretches of about
+5 cm along a corridor; with the filter's heading and the true ``x, y`` the map reaches 36.01 dB, with the
+true heading and the filter's ``x, y`` 32.82 dB. Of the 62.7 k floor cells seen from a frame with a
+translation error of 2.5 cm or more, only 6.2 k are also seen from one under 1 cm, so even weighting each
+frame by its *true* pose error (``Z⁻² / (e² + s²)``, s = 0.5–2 cm, an oracle) gives 33.04–33.05 dB. Over the
+cells seen only from frames whose error is under 2.5 cm the gap is 0.73 dB (33.51 / 32.78 dB). The gap is
+the filter's; it takes better poses (a smoother or a pose graph), not a cell rule. data_3 (filter
+translation rms 7 mm): 31.01 / 30.85 dB with ``1 / Z²``, the other rules within 0.6 dB, none better than
+0.11 dB. data_4 (the filter 0.2–1.4 m off after t ≈ 280 s): 35.03 / 18.10 dB, every rule 17.9–18.2 dB; over
+the cells seen only from frames under 2.5 cm (5.4 % of the floor) 38.22 / 38.74 dB, under 10 cm (40 %)
+35.37 / 30.65 dB.
+
+Frames are projected :data:`FRAMES_PER_CHUNK` at a time by one numba kernel (:func:`floor_samples` returns
+the samples themselves, for studies of the cell rule) and accumulated into per-cell weighted sums; the mean
+is their ratio. data_0 (3,222 frames, 8.8 M floor samples): 0.5 s of CPU per map, 4 s to read the files.
 
 Metrics (:func:`texture_metrics`) against the true floor texture on the same grid, over the observed
 floor cells: PSNR (dB, on 0–255 RGB) and the mean CIE76 colour difference ΔE in CIELAB (D65); the
@@ -172,16 +195,14 @@ def floor_pixels(depth_m: ArrayLike, calib: dict[str, Any], T_world_depth: Array
 
 
 @numba.njit(cache=True)
-def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
-                rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
-                zmin: float, zmax: float, floor_h: float, power: float,
-                x0: float, y0: float, res: float, sums: np.ndarray, wsum: np.ndarray, count: np.ndarray) -> int:
-    rows, cols = wsum.shape
+def _floor_samples(T_wd: np.ndarray, frames: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
+                   rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
+                   zmin: float, zmax: float, floor_h: float, x0: float, y0: float, res: float, rows: int, cols: int,
+                   cell: np.ndarray, colour: np.ndarray, z_out: np.ndarray, frame_out: np.ndarray) -> int:
+    """The floor samples of ``frames`` into ``cell``, ``colour``, ``z_out``, ``frame_out``; returns how many."""
     hr, wr = rgb.shape[1], rgb.shape[2]
-    n_floor = 0
-    for f in range(T_wd.shape[0]):
-        if not use[f]:
-            continue
+    n = 0
+    for f in frames:
         T = T_wd[f]
         g = rgb_index[f]
         d = depth[f]
@@ -209,17 +230,120 @@ def _accumulate(T_wd: np.ndarray, use: np.ndarray, rgb_index: np.ndarray, depth:
             r = int(np.floor((wy - y0) / res))
             if r < 0 or c < 0 or r >= rows or c >= cols:
                 continue
-            w = z ** -power
+            cell[n] = r * cols + c
             for ch in range(3):
-                sums[r, c, ch] += w * rgb[g, v, u, ch]
-            wsum[r, c] += w
-            count[r, c] += 1
-            n_floor += 1
-    return n_floor
+                colour[n, ch] = rgb[g, v, u, ch]
+            z_out[n] = z
+            frame_out[n] = f
+            n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def _accumulate(cell: np.ndarray, colour: np.ndarray, z: np.ndarray, power: float, sums: np.ndarray,
+                wsum: np.ndarray, count: np.ndarray) -> None:
+    """Add samples with weight ``z^-power`` to the flat per-cell sums (one pass; bincount takes five)."""
+    for i in range(cell.shape[0]):
+        w = float(z[i]) ** -power
+        c = cell[i]
+        for ch in range(3):
+            sums[c, ch] += w * colour[i, ch]
+        wsum[c] += w
+        count[c] += 1
+
+
+@dataclass(frozen=True, eq=False)
+class FloorSamples:
+    """Floor samples of RGB-D frames: one row per depth pixel kept as floor.
+
+    Attributes
+    ----------
+    cell : (S,) int64 — flat cell index ``row * cols + col`` on the grid
+    rgb : (S, 3) uint8 — registered colour
+    depth_m : (S,) float32 — the pixel's depth ``Z``
+    frame : (S,) int32 — index of the depth frame in the :class:`~pfslam.logs.rgbd.RgbdLog`
+    """
+
+    cell: NDArray[np.int64]
+    rgb: NDArray[np.uint8]
+    depth_m: NDArray[np.float32]
+    frame: NDArray[np.int32]
+
+
+#: Depth frames projected at a time: bounds the samples held in memory (256 reduced frames: 3.5 M samples, 66 MB).
+FRAMES_PER_CHUNK = 256
+
+
+def _frame_setup(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, frames: ArrayLike | None,
+                 head: ThorHead | None) -> tuple[F64, NDArray[np.int64], NDArray[np.bool_], dict[str, Any]]:
+    """Camera poses, colour frame of each depth frame, which frames to use, and the skip counts."""
+    pose_q, inside = interpolate_poses(stamps_s, pose, rgbd.depth_stamps_s)
+    position = {int(i): n for n, i in enumerate(rgbd.rgb_ids)}
+    rgb_index = np.array([position.get(int(i), -1) for i in rgbd.depth_ids], dtype=np.int64)
+    has_colour = rgb_index >= 0
+    wanted = np.ones(len(rgbd), dtype=bool)
+    if frames is not None:
+        wanted = np.zeros(len(rgbd), dtype=bool)
+        wanted[np.asarray(frames)] = True
+    use = inside & has_colour & wanted
+    info: dict[str, Any] = {"frames": int(len(rgbd)), "frames_used": int(use.sum()),
+                            "skipped_outside_trajectory": int(np.sum(wanted & ~inside)),
+                            "skipped_without_colour": int(np.sum(wanted & inside & ~has_colour))}
+    if not use.any():
+        raise ValueError(f"texture_map: no usable RGB-D frame ({info['skipped_outside_trajectory']} outside the "
+                         f"trajectory's {np.min(stamps_s):.3f} … {np.max(stamps_s):.3f} s, "
+                         f"{info['skipped_without_colour']} without a colour frame)")
+    T_wd = np.ascontiguousarray(camera_poses(pose_q, rgbd.depth_head_angles_rad, head))
+    return T_wd, rgb_index, use, info
+
+
+def _sample_chunks(rgbd: RgbdLog, T_wd: F64, rgb_index: NDArray[np.int64], use: NDArray[np.bool_], grid: GridSpec,
+                   config: TextureConfig) -> Any:
+    """Yield :class:`FloorSamples` of :data:`FRAMES_PER_CHUNK` used frames at a time."""
+    from .logs.rgbd import Intrinsics
+
+    k_d = Intrinsics.from_calib(rgbd.calib["depth"])
+    k_rgb = Intrinsics.from_calib(rgbd.calib["rgb"])
+    A = np.zeros((4, 4))
+    A[:3, :3] = rgbd.calib["R"]
+    A[:3, 3] = rgbd.calib["T_m"]
+    A[3, 3] = 1.0
+    depth = rgbd.depth_m.reshape(len(rgbd), -1)
+    rays = np.ascontiguousarray(k_d.pixel_rays())
+    rgb = rgbd.rgb if len(rgbd.rgb) else np.zeros((1, k_rgb.height_px, k_rgb.width_px, 3), dtype=np.uint8)
+    ids = np.flatnonzero(use)
+    for i0 in range(0, len(ids), FRAMES_PER_CHUNK):
+        chunk = ids[i0:i0 + FRAMES_PER_CHUNK]
+        cap = len(chunk) * len(rays)
+        cell = np.empty(cap, dtype=np.int64)
+        colour = np.empty((cap, 3), dtype=np.uint8)
+        z = np.empty(cap, dtype=np.float32)
+        frame = np.empty(cap, dtype=np.int32)
+        n = _floor_samples(T_wd, chunk, np.maximum(rgb_index, 0), depth, rgb, rays, A,
+                           k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
+                           config.floor_height_m, grid.x_min_m, grid.y_min_m, grid.resolution_m, grid.rows, grid.cols,
+                           cell, colour, z, frame)
+        yield FloorSamples(cell[:n], colour[:n], z[:n], frame[:n])
+
+
+def floor_samples(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec,
+                  config: TextureConfig | None = None, head: ThorHead | None = None,
+                  frames: ArrayLike | None = None) -> FloorSamples:
+    """Every floor sample of the frames of ``rgbd`` along a trajectory (what :func:`texture_map` averages).
+
+    The arguments are those of :func:`texture_map`. Memory: 19 bytes a sample (data_0: 8.8 M samples, 170 MB);
+    for studies of the cell rule, not for ``pfslam run``.
+    """
+    config = TextureConfig() if config is None else config
+    T_wd, rgb_index, use, _ = _frame_setup(rgbd, stamps_s, pose, frames, head)
+    parts = list(_sample_chunks(rgbd, T_wd, rgb_index, use, grid, config))
+    return FloorSamples(np.concatenate([p.cell for p in parts]), np.concatenate([p.rgb for p in parts]),
+                        np.concatenate([p.depth_m for p in parts]), np.concatenate([p.frame for p in parts]))
 
 
 def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec,
-                config: TextureConfig | None = None, head: ThorHead | None = None) -> TextureMap:
+                config: TextureConfig | None = None, head: ThorHead | None = None,
+                frames: ArrayLike | None = None) -> TextureMap:
     """Colour the floor cells of ``grid`` from the frames of ``rgbd`` along a trajectory.
 
     Parameters
@@ -232,12 +356,14 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     grid : GridSpec
     config : TextureConfig, optional
     head : ThorHead, optional
+    frames : (M,) array_like of int, optional
+        Use only these depth frames (indices into ``rgbd``); default all.
 
     Returns
     -------
     TextureMap
         ``info`` counts ``frames``, ``frames_used``, ``skipped_outside_trajectory``,
-        ``skipped_without_colour``, ``floor_points`` and gives ``wall_s``.
+        ``skipped_without_colour`` (of the frames asked for), ``floor_points`` and gives ``wall_s``.
 
     Raises
     ------
@@ -246,41 +372,20 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     """
     t_start = time.perf_counter()
     config = TextureConfig() if config is None else config
-    from .logs.rgbd import Intrinsics
-
-    k_d = Intrinsics.from_calib(rgbd.calib["depth"])
-    k_rgb = Intrinsics.from_calib(rgbd.calib["rgb"])
-    pose_q, inside = interpolate_poses(stamps_s, pose, rgbd.depth_stamps_s)
-    position = {int(i): n for n, i in enumerate(rgbd.rgb_ids)}
-    rgb_index = np.array([position.get(int(i), -1) for i in rgbd.depth_ids], dtype=np.int64)
-    has_colour = rgb_index >= 0
-    use = inside & has_colour
-    info: dict[str, Any] = {"frames": int(len(rgbd)), "frames_used": int(use.sum()),
-                            "skipped_outside_trajectory": int(np.sum(~inside)),
-                            "skipped_without_colour": int(np.sum(inside & ~has_colour))}
-    if not use.any():
-        raise ValueError(f"texture_map: no usable RGB-D frame ({info['skipped_outside_trajectory']} outside the "
-                         f"trajectory's {np.min(stamps_s):.3f} … {np.max(stamps_s):.3f} s, "
-                         f"{info['skipped_without_colour']} without a colour frame)")
-    T_wd = np.ascontiguousarray(camera_poses(pose_q, rgbd.depth_head_angles_rad, head))
-    A = np.zeros((4, 4))
-    A[:3, :3] = rgbd.calib["R"]
-    A[:3, 3] = rgbd.calib["T_m"]
-    A[3, 3] = 1.0
-    sums = np.zeros(grid.shape + (3,), dtype=np.float64)
-    wsum = np.zeros(grid.shape, dtype=np.float64)
-    count = np.zeros(grid.shape, dtype=np.int64)
-    depth = np.ascontiguousarray(rgbd.depth_m.reshape(len(rgbd), -1))
-    rgb = rgbd.rgb if len(rgbd.rgb) else np.zeros((1, k_rgb.height_px, k_rgb.width_px, 3), dtype=np.uint8)
-    n = _accumulate(T_wd, use, np.maximum(rgb_index, 0), depth, rgb, np.ascontiguousarray(k_d.pixel_rays()), A,
-                    k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
-                    config.floor_height_m, float(config.depth_power), grid.x_min_m, grid.y_min_m,
-                    grid.resolution_m, sums, wsum, count)
+    T_wd, rgb_index, use, info = _frame_setup(rgbd, stamps_s, pose, frames, head)
+    n_cells = grid.rows * grid.cols
+    sums = np.zeros((n_cells, 3), dtype=np.float64)
+    wsum = np.zeros(n_cells, dtype=np.float64)
+    count = np.zeros(n_cells, dtype=np.int64)
+    n = 0
+    for s in _sample_chunks(rgbd, T_wd, rgb_index, use, grid, config):
+        _accumulate(s.cell, s.rgb, s.depth_m, float(config.depth_power), sums, wsum, count)
+        n += len(s.cell)
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(wsum[..., None] > 0, sums / wsum[..., None], 0.0).astype(np.float32)
+        mean = np.where(wsum[:, None] > 0, sums / wsum[:, None], 0.0).astype(np.float32)
     info["floor_points"] = int(n)
     info["wall_s"] = round(time.perf_counter() - t_start, 3)
-    return TextureMap(grid, mean, wsum, count, info)
+    return TextureMap(grid, mean.reshape(grid.shape + (3,)), wsum.reshape(grid.shape), count.reshape(grid.shape), info)
 
 
 def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float32]:
@@ -334,34 +439,73 @@ def texture_metrics(tmap: TextureMap, true_rgb: ArrayLike, true_floor: ArrayLike
 # --- pfslam run ------------------------------------------------------------------------------------
 
 
+def rgbd_place(log: ScanLog) -> tuple[Path | None, int | None]:
+    """Where ``log``'s RGB-D frames would be: the folder and the data set number ``K`` of ``DEPTH_K.mat``.
+
+    The folder is ``log.info["dataset_dir"]`` (a simulated data set, :func:`pfslam.sim.make.load_dataset`),
+    else the folder of ``log.info["lidar_file"]`` (``pfslam run --lidar``: the course put ``DEPTH_K.mat``,
+    ``RGB_K_j.mat`` and ``cameraParam/`` beside ``train_lidarK.mat``); ``K`` comes from the log's name
+    ``data_K`` (:func:`pfslam.logs.thor.load_thor` names ``train_lidarK.mat`` so). Either is ``None``
+    when unknown (a planar log; a lidar file named otherwise).
+    """
+    folder = log.info.get("dataset_dir")
+    if folder is None and log.info.get("lidar_file") is not None:
+        folder = str(Path(log.info["lidar_file"]).parent)
+    k = None
+    if log.name.startswith("data_") and log.name[len("data_"):].isdigit():
+        k = int(log.name[len("data_"):])
+    return (None if folder is None else Path(folder)), k
+
+
 def find_rgbd(log: ScanLog) -> tuple[Path, int] | None:
-    """The folder and data set number of ``log``'s RGB-D frames, or ``None`` (``log.info["dataset_dir"]``
-    set by :func:`pfslam.sim.make.load_dataset`, holding ``DEPTH_K.mat``)."""
+    """The folder and data set number of ``log``'s RGB-D frames (:func:`rgbd_place`) when ``DEPTH_K.mat``
+    is there, else ``None``."""
     from .logs.rgbd import has_rgbd
 
-    folder = log.info.get("dataset_dir")
-    if folder is None or not log.name.startswith("data_"):
+    folder, k = rgbd_place(log)
+    if folder is None or k is None:
         return None
-    try:
-        k = int(log.name.split("_", 1)[1])
-    except ValueError:
-        return None
-    return (Path(folder), k) if has_rgbd(folder, k) else None
+    return (folder, k) if has_rgbd(folder, k) else None
+
+
+def no_rgbd_reason(log: ScanLog) -> str:
+    """One sentence for ``metrics.json["texture"]`` saying why ``log`` has no texture map."""
+    folder, k = rgbd_place(log)
+    if folder is None:
+        return f"{log.name}: no RGB-D frames (only THOR data sets have them: the study's data_0, data_3 and data_4); no texture map"
+    if k is None:
+        return (f"{log.name}: no RGB-D frames looked for: the lidar file is not named train_lidarK.mat, so the "
+                f"DEPTH_K.mat beside it is unknown; no texture map")
+    return (f"{log.name}: no RGB-D frames ({folder / f'DEPTH_{k}.mat'} does not exist; the study's data_0, data_3 and "
+            f"data_4 have them); no texture map")
 
 
 def write_texture_outputs(log: ScanLog, stamps_s: ArrayLike, pose: ArrayLike, out_dir: str | Path,
                           truth: Any = None, config: TextureConfig | None = None) -> dict[str, Any]:
     """``pfslam run``'s texture step: ``texture.png`` and the ``texture_*`` metrics, when the data set has RGB-D.
 
-    Returns the entries for ``metrics.json``: without RGB-D only ``texture`` (a sentence saying so);
-    with it ``texture_psnr_db``, ``texture_delta_e``, ``texture_coverage`` (filter's poses),
-    ``texture_true_pose_psnr_db``, ``texture_true_pose_delta_e`` (the same frames on the true poses, when
-    the data set has ground truth), ``texture_wall_s`` and ``texture_info`` (frame counts).
+    Returns the entries for ``metrics.json``: without RGB-D only ``texture`` (a sentence saying why,
+    :func:`no_rgbd_reason`); with it ``texture`` (what was used), ``texture_psnr_db``, ``texture_delta_e``,
+    ``texture_coverage`` (filter's poses, when the folder has ``texture_truth.npz``),
+    ``texture_true_pose_psnr_db``, ``texture_true_pose_delta_e``, ``texture_true_pose_coverage`` (the same
+    frames on the true poses, when the data set has ground truth), ``texture_wall_s`` and ``texture_info``
+    (frame counts, what the reader skipped). RGB-D files that cannot be used at all (no calibration, an
+    unreadable ``DEPTH_K.mat``, no frame inside the trajectory or with colour) do not fail the run: ``texture``
+    says why and ``texture_error`` holds the message (``pfslam run`` prints it as a warning).
     """
     found = find_rgbd(log)
     if found is None:
-        return {"texture": f"{log.name}: no RGB-D frames (the study's data_0, data_3 and data_4 have them); no texture map"}
+        return {"texture": no_rgbd_reason(log)}
     folder, k = found
+    try:
+        return _texture_outputs(log, folder, k, stamps_s, pose, out_dir, truth, config)
+    except (OSError, ValueError) as e:  # one clear message; the SLAM outputs are kept
+        msg = f"{log.name}: RGB-D frames in {folder} but no texture map: {e}"
+        return {"texture": msg, "texture_error": msg}
+
+
+def _texture_outputs(log: ScanLog, folder: Path, k: int, stamps_s: ArrayLike, pose: ArrayLike, out_dir: str | Path,
+                     truth: Any, config: TextureConfig | None) -> dict[str, Any]:
     from .logs.rgbd import read_rgbd
     from .plotting_texture import plot_texture_map
 
@@ -377,7 +521,7 @@ def write_texture_outputs(log: ScanLog, stamps_s: ArrayLike, pose: ArrayLike, ou
     grid = ref[0] if ref is not None else _grid_around(np.asarray(pose))
     tmap = texture_map(rgbd, stamps_s, pose, grid, config)
     m["texture_wall_s"] = round(t_read + tmap.info["wall_s"], 3)
-    m["texture_info"] = {**tmap.info, "reader": rgbd.info}
+    m["texture_info"] = {**tmap.info, "read_s": round(t_read, 3), "reader": rgbd.info}
     if ref is not None:
         s = texture_metrics(tmap, ref[1], ref[2])
         m.update(texture_psnr_db=s["psnr_db"], texture_delta_e=s["delta_e_mean"], texture_coverage=s["coverage"])
