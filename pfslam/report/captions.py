@@ -80,6 +80,11 @@ CAPTIONS: dict[str, dict[str, Caption]] = {
                                 "off in the best one: the trajectory error of each."),
         "ablation_relations": Caption("The same ablation on a real log, scored with the benchmark's relations.",
                                       "param:real_log"),
+        # the committed sweep (sweeps/results/ablations) is the same on every run: the chapter shows it
+        "sweep_effects_data_0": Caption("Paired effects of each improvement on data_0 excerpts, 5 seeds, with "
+                                        "bootstrap intervals.", CHAPTER),
+        "sweep_effects_data_2": Caption("Paired effects of each improvement on data_2 excerpts, 5 seeds, with "
+                                        "bootstrap intervals.", CHAPTER),
     },
     "10_texture": {
         "texture_maps": Caption("The floor's texture: the truth, the map from the true poses and the map from the "
