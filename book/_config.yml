@@ -47,7 +47,9 @@ sphinx:
     # book/_vendor/ is filled by `make vendor` (npm ci + scripts/vendor_book.py); Sphinx copies it to _static/
     html_static_path: [_vendor, _js]
     # loaded before Sphinx's MathJax config (priority < 500): maps ipywidgets' MathJax 2 calls to MathJax 3
-    html_js_files: [[mathjax2-shim.js, {priority: 200}]]
+    # sidebar-toggle-fix.js: the visible sidebar buttons of sphinx-book-theme 1.3.0 + pydata-sphinx-theme
+    # 0.17.1 had no handler (the themes bind the first, hidden, navbar button): see the file
+    html_js_files: [[mathjax2-shim.js, {priority: 200}], sidebar-toggle-fix.js]
     mathjax_path: mathjax/tex-mml-chtml.js
     mathjax3_config:
       tex: {tags: ams}

@@ -169,3 +169,31 @@ def test_a_remote_load_is_caught(browser: Any, tmp_path: Path) -> None:
         context.close()
     assert log.remote == ["https://example.invalid/x.png"]
     assert broken == 2 and any("missing.png" in f for f in log.failed)
+
+
+@pytest.mark.parametrize("chapter", ["03_prediction", "06_mapping"])
+def test_the_sidebar_button_opens_the_navigation_on_a_phone(browser: Any, chapter: str) -> None:
+    """At 400 px the chapter list is hidden; the visible sidebar button shows it (book/_js/sidebar-toggle-fix.js)."""
+    page_path = HTML / "_generated" / f"{chapter}.html"
+    _need(page_path.exists(), f"{page_path} was not built")
+    context = browser.new_context(viewport={"width": 400, "height": 800}, offline=True)
+    context.route(re.compile(r"^(https?|wss?|ftp)://"), lambda route: route.abort())
+    page = context.new_page()
+    log = PageLog(page)
+    try:
+        page.goto(page_path.as_uri(), wait_until="load")
+        page.wait_for_load_state("networkidle")
+        link = page.locator("nav.bd-docs-nav a", has_text="Resampling")  # a chapter in the site navigation
+        assert not link.is_visible(), "the navigation shows without the button at 400 px"
+        button = page.locator(".primary-toggle:visible")
+        assert button.count() == 1, "one sidebar button is visible at 400 px"
+        button.click()
+        link.wait_for(state="visible", timeout=5_000)
+        box = link.bounding_box()
+        assert box is not None and 0 <= box["x"] < 400, box
+        page.screenshot(path=str(SCREENSHOTS / f"phone-{chapter}.png"))
+        page.keyboard.press("Escape")  # the dialog closes again
+        link.wait_for(state="hidden", timeout=5_000)
+    finally:
+        context.close()
+    assert log.errors == [] and log.remote == [], (log.errors, log.remote)
