@@ -7,11 +7,13 @@ any backend, Agg included, and figures never pile up in a long run) and returns 
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.image import AxesImage
 from numpy.typing import ArrayLike
 
 from .geometry import wrap_angle
@@ -21,6 +23,14 @@ from .grid import GridSpec
 TRACK_COLOUR = "tab:green"  # the study draws its trajectory in green
 DEAD_RECKONING_COLOUR = "tab:red"
 TRUTH_COLOUR = "tab:cyan"
+
+#: A drawn occupancy map is at least this many pixels wide (the figure is rendered and saved at a
+#: resolution that gives it), and at most about :data:`MAP_MAX_WIDTH_PX` (beyond that, walls are
+#: thickened for display instead: see :func:`plot_slam_map`).
+MAP_MIN_WIDTH_PX = 1000
+MAP_MAX_WIDTH_PX = 1600
+#: A wall is drawn at least this many pixels thick.
+MAP_WALL_PX = 3.0
 
 
 def _axes(ax: Axes | None, figsize: tuple[float, float] = (7.0, 6.0)) -> tuple[Figure, Axes]:
@@ -35,13 +45,96 @@ def _axes(ax: Axes | None, figsize: tuple[float, float] = (7.0, 6.0)) -> tuple[F
 def logodds_image(logodds: ArrayLike, clip: float = 10.0) -> np.ndarray:
     """Display values in ``[0, 1]``: the occupancy probability ``1 / (1 + exp(−l))`` of clipped log-odds.
 
-    With ``cmap="gray"`` free cells are black, occupied white and unknown mid-gray, as in the study.
+    This is the study's display (``plt.imshow(p, cmap="gray")``): free cells black, occupied white,
+    unknown mid-gray. The book draws maps in the ROS convention instead (:func:`occupancy_image`);
+    ``plot_slam_map(..., style="study")`` shows this one.
 
     >>> logodds_image([[-100.0, 0.0, 100.0]]).round(4).tolist()
     [[0.0, 0.5, 1.0]]
     """
     lo = np.clip(np.asarray(logodds, dtype=np.float64), -clip, clip)
     return 1.0 / (1.0 + np.exp(-lo))
+
+
+def occupancy_image(
+    logodds: ArrayLike,
+    occupied_thresh: float = 0.65,
+    free_thresh: float = 0.196,
+    thicken_cells: int = 0,
+) -> np.ndarray:
+    """Gray levels in ``[0, 1]`` of a log-odds map in the ROS convention: the pixels of ``map.pgm``.
+
+    The cells are classified as ``map_saver`` does (:func:`pfslam.export.logodds_to_pixels`): occupied
+    (``p > occupied_thresh``) black 0, free (``p < free_thresh``) white 254/255, otherwise unknown gray
+    205/255 — what ``map_server`` serves and RViz shows.
+
+    Parameters
+    ----------
+    logodds : (R, C) array_like of float
+    occupied_thresh, free_thresh : float
+        Occupancy-probability thresholds, as in a ``map_server`` YAML file.
+    thicken_cells : int
+        For display only: occupied cells also blacken their neighbours up to this many cells away
+        (a square dilation), so that one-cell walls stay visible when a cell is smaller than a pixel.
+
+    Returns
+    -------
+    (R, C) ndarray of float
+        Rows as in pfslam (row 0 = lowest ``y``): show with ``origin="lower"``, ``cmap="gray"``,
+        ``vmin=0``, ``vmax=1``.
+
+    >>> (occupancy_image([[5.0, -5.0, 0.0]]) * 255).round().tolist()
+    [[0.0, 254.0, 205.0]]
+    """
+    from .export import PGM_OCCUPIED, logodds_to_pixels
+
+    pixels = logodds_to_pixels(logodds, occupied_thresh, free_thresh)
+    if thicken_cells < 0:
+        raise ValueError(f"thicken_cells must be >= 0, got {thicken_cells}")
+    if thicken_cells > 0:
+        from scipy import ndimage
+
+        k = 2 * int(thicken_cells) + 1
+        wall = ndimage.binary_dilation(pixels == PGM_OCCUPIED, structure=np.ones((k, k), dtype=bool))
+        pixels = np.where(wall, PGM_OCCUPIED, pixels).astype(np.uint8)
+    return pixels / 255.0
+
+
+# Every map image drawn by plot_slam_map, with what update_slam_map needs to redraw it the same way.
+_MAP_IMAGES: weakref.WeakKeyDictionary[AxesImage, dict[str, Any]] = weakref.WeakKeyDictionary()
+
+
+def _map_values(lo: np.ndarray, style: dict[str, Any]) -> np.ndarray:
+    k = int(style["thicken_cells"])
+    if style["style"] == "study":
+        img = logodds_image(lo)
+        if k > 0:
+            from scipy import ndimage
+
+            img = ndimage.grey_dilation(img, size=(2 * k + 1, 2 * k + 1))  # white walls thickened
+        return img
+    return occupancy_image(lo, style["occupied_thresh"], style["free_thresh"], k)
+
+
+def holds_map(fig: Figure) -> bool:
+    """Whether ``fig`` holds an occupancy map drawn by :func:`plot_slam_map` (saved at ``fig.dpi`` then)."""
+    return any(im in _MAP_IMAGES for ax in fig.axes for im in ax.get_images())
+
+
+def _map_resolution(fig: Figure, ax: Axes, view_w_m: float, view_h_m: float, resolution_m: float) -> int:
+    """Raise ``fig``'s dpi so that the map is wide enough; return how many cells walls are thickened by."""
+    fig_w_in, fig_h_in = fig.get_size_inches()
+    pos = ax.get_position()
+    ax_w_in, ax_h_in = pos.width * fig_w_in, pos.height * fig_h_in
+    map_w_in = max(1e-3, min(ax_w_in, ax_h_in * view_w_m / max(view_h_m, 1e-9)))  # aspect "equal"
+    cells = max(1.0, view_w_m / resolution_m)
+    want_dpi = max(MAP_MIN_WIDTH_PX / fig_w_in, MAP_WALL_PX * cells / map_w_in)
+    cap_dpi = max(fig.dpi, MAP_MAX_WIDTH_PX / fig_w_in)
+    dpi = max(float(fig.dpi), min(want_dpi, cap_dpi))
+    if dpi > fig.dpi:
+        fig.set_dpi(dpi)
+    px_per_cell = map_w_in * dpi / cells
+    return 0 if px_per_cell >= MAP_WALL_PX else int(np.ceil((MAP_WALL_PX / px_per_cell - 1.0) / 2.0))
 
 
 def plot_slam_map(
@@ -53,8 +146,19 @@ def plot_slam_map(
     ax: Axes | None = None,
     title: str | None = None,
     crop_margin_m: float | None = 1.0,
+    occupied_thresh: float = 0.65,
+    free_thresh: float = 0.196,
+    style: str = "ros",
 ) -> Figure:
-    """The study's figure: the log-odds map in gray with the estimated trajectory in green.
+    """An occupancy map in the ROS convention, with the estimated path and, when known, truth and odometry.
+
+    Every map of the book, the report and ``pfslam run`` (``map.png``) is drawn here. Free cells are
+    white, occupied black, unknown gray, as ``map_server`` and RViz show a map
+    (:func:`occupancy_image`: the same classification as the ``map.pgm`` that ``pfslam run`` writes).
+    The view is cropped to what was seen, and the figure's resolution is raised until the map is at
+    least :data:`MAP_MIN_WIDTH_PX` pixels wide and a cell at least :data:`MAP_WALL_PX` pixels (up to
+    about :data:`MAP_MAX_WIDTH_PX` pixels: beyond that, walls are thickened for display only, the map
+    itself is never changed). :func:`pfslam.report.save_figure` saves such a figure at its resolution.
 
     Parameters
     ----------
@@ -68,35 +172,27 @@ def plot_slam_map(
     truth : (K, 2+) array_like of float, optional
         The true path, cyan.
     ax : Axes, optional
+        Draw into this axes (its figure's dpi may be raised).
     title : str, optional
     crop_margin_m : float or None
         Show only the mapped cells (log-odds ≠ 0) and the paths, plus this margin; ``None`` shows the
         whole grid (which grows in chunks and is mostly unknown).
+    occupied_thresh, free_thresh : float
+        Occupancy-probability thresholds of the classification (``map_saver``'s defaults).
+    style : {"ros", "study"}
+        ``"study"`` draws the study's display instead (:func:`logodds_image`: free black, occupied
+        white), for the one figure that compares the two.
 
     Returns
     -------
     Figure
     """
+    if style not in ("ros", "study"):
+        raise ValueError(f"style must be 'ros' or 'study', got {style!r}")
     lo = np.asarray(logodds)
     if lo.shape != grid.shape:
         raise ValueError(f"logodds has shape {lo.shape}, but its grid is {grid.shape}")
     fig, ax = _axes(ax)
-    ax.imshow(
-        logodds_image(lo), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0, interpolation="antialiased"
-    )
-    for path, colour, label, style in (
-        (truth, TRUTH_COLOUR, "ground truth", "-"),
-        (dead_reckoning, DEAD_RECKONING_COLOUR, "dead reckoning", "--"),
-        (track, TRACK_COLOUR, "estimate", "-"),
-    ):
-        if path is not None:
-            p = np.asarray(path, dtype=np.float64)
-            ax.plot(p[:, 0], p[:, 1], style, color=colour, lw=1.2, label=label)
-    if track is not None or dead_reckoning is not None or truth is not None:
-        ax.legend(loc="upper right", fontsize="small")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal")
     x0, x1, y0, y1 = grid.extent
     if crop_margin_m is not None:
         xy = [grid.cell_to_world(np.argwhere(lo != 0))]
@@ -106,11 +202,51 @@ def plot_slam_map(
             lo_xy, hi_xy = pts.min(axis=0) - crop_margin_m, pts.max(axis=0) + crop_margin_m
             x0, y0 = max(x0, lo_xy[0]), max(y0, lo_xy[1])
             x1, y1 = min(x1, hi_xy[0]), min(y1, hi_xy[1])
+    thicken = _map_resolution(fig, ax, x1 - x0, y1 - y0, grid.resolution_m)
+    look = {"style": style, "occupied_thresh": occupied_thresh, "free_thresh": free_thresh, "thicken_cells": thicken}
+    image = ax.imshow(_map_values(lo, look), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0,
+                      interpolation="nearest")
+    _MAP_IMAGES[image] = look
+    for path, colour, label, line in (
+        (truth, TRUTH_COLOUR, "ground truth", "-"),
+        (dead_reckoning, DEAD_RECKONING_COLOUR, "dead reckoning", "--"),
+        (track, TRACK_COLOUR, "estimate", "-"),
+    ):
+        if path is not None:
+            p = np.asarray(path, dtype=np.float64)
+            ax.plot(p[:, 0], p[:, 1], line, color=colour, lw=1.2, label=label)
+    if track is not None or dead_reckoning is not None or truth is not None:
+        ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     if title is not None:
         ax.set_title(title)
     return fig
+
+
+def update_slam_map(ax: Axes, logodds: ArrayLike, grid: GridSpec) -> AxesImage:
+    """Redraw the map that :func:`plot_slam_map` drew into ``ax`` with another map (an animation's frame).
+
+    The classification and the wall thickening of the first drawing are kept; the view is not changed.
+
+    Returns
+    -------
+    AxesImage
+        The updated image (for ``FuncAnimation``'s list of changed artists).
+    """
+    images = [im for im in ax.get_images() if im in _MAP_IMAGES]
+    if not images:
+        raise ValueError("these axes hold no map drawn by plot_slam_map")
+    lo = np.asarray(logodds)
+    if lo.shape != grid.shape:
+        raise ValueError(f"logodds has shape {lo.shape}, but its grid is {grid.shape}")
+    image = images[0]
+    image.set_data(_map_values(lo, _MAP_IMAGES[image]))
+    image.set_extent(grid.extent)
+    return image
 
 
 def plot_error_over_time(
@@ -193,7 +329,8 @@ def plot_overview(
     Parameters
     ----------
     truth : pfslam.sim.truth.Truth
-        Occupied cells light gray, those seen by the lidar dark gray, the true path cyan.
+        In the ROS convention (:func:`plot_slam_map`): occupied cells seen by the lidar black, those
+        it never saw gray, the rest white; the true path cyan.
     dead_reckoning : (K, 2+) array_like of float, optional
         The integrated odometry (map frame), red dashed.
     segments_m : (S, 4) array_like of float, optional
@@ -207,10 +344,11 @@ def plot_overview(
     """
     grid: GridSpec = truth.grid
     fig, ax = _axes(ax, figsize=(9.0, 7.0))
-    img = np.ones(grid.shape)
-    img[truth.occupied] = 0.75
-    img[truth.observed] = 0.35
-    ax.imshow(img, origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest")
+    # the true map in the ROS convention: walls the lidar saw black, walls it never saw gray, the rest white
+    occupied = np.asarray(truth.occupied, dtype=bool)
+    lo = np.where(occupied, 0.0, -np.inf)
+    lo[occupied & np.asarray(truth.observed, dtype=bool)] = np.inf
+    plot_slam_map(lo, grid, ax=ax, crop_margin_m=None)
     if segments_m is not None:
         s = np.asarray(segments_m, dtype=np.float64).reshape(-1, 4)
         xs = np.stack([s[:, 0], s[:, 2], np.full(len(s), np.nan)], axis=1).ravel()
@@ -581,7 +719,7 @@ def plot_cell_values(
     Parameters
     ----------
     values : (R, C) array_like of float
-        E.g. log-odds; shown with a diverging map (negative/free dark, positive/occupied light).
+        E.g. log-odds; shown as a map in the ROS convention (negative/free light, positive/occupied dark).
     ax : Axes, optional
     polygon_cells : (M, 2) array_like of int, optional
         Polygon vertices as ``[row, col]``, drawn as a closed outline through the cell centres.
@@ -598,9 +736,10 @@ def plot_cell_values(
         raise ValueError(f"values must be 2-D, got shape {v.shape}")
     lim = float(vmax) if vmax is not None else max(float(np.abs(v).max()), 1.0)
     fig, ax = _axes(ax, figsize=(0.5 * v.shape[1] + 1.5, 0.5 * v.shape[0] + 1.0))
-    ax.imshow(v, origin="lower", cmap="gray", vmin=-lim, vmax=lim, interpolation="nearest")
+    # the ROS convention, as every map: negative (free) light, positive (occupied) dark
+    ax.imshow(v, origin="lower", cmap="gray_r", vmin=-lim, vmax=lim, interpolation="nearest")
     for (r, c), x in np.ndenumerate(v):
-        ax.text(c, r, f"{x:g}", ha="center", va="center", fontsize=8, color="black" if x > 0 else "white")
+        ax.text(c, r, f"{x:g}", ha="center", va="center", fontsize=8, color="white" if x > 0.3 * lim else "black")
     if polygon_cells is not None:
         pc = np.asarray(polygon_cells, dtype=np.float64).reshape(-1, 2)
         closed = np.concatenate([pc, pc[:1]])
@@ -625,7 +764,9 @@ def plot_map_vs_truth(
     ax: Axes | None = None,
     title: str | None = None,
 ) -> Figure:
-    """The study's gray map with the true walls it missed in red (the recall side of ``map_scores``).
+    """The map (:func:`plot_slam_map`, occupied above ``occupied_threshold``) with the true walls it missed in red.
+
+    The red cells are the recall side of ``map_scores``.
 
     A true occupied cell (only the ``truth_observed`` ones, when given) is *missed* when no estimated
     occupied cell (log-odds above ``occupied_threshold``) lies within ``tolerance_cells`` of its centre,
@@ -666,7 +807,8 @@ def plot_map_vs_truth(
     inside = grid.contains(cells)
     found = np.zeros(len(xy), dtype=bool)
     found[inside] = near[cells[inside, 0], cells[inside, 1]]
-    fig = plot_slam_map(lo, grid, ax=ax, title=title)
+    p_occupied = 1.0 / (1.0 + np.exp(-np.clip(occupied_threshold, -50.0, 50.0)))  # the threshold as a probability
+    fig = plot_slam_map(lo, grid, ax=ax, title=title, occupied_thresh=p_occupied, free_thresh=min(0.196, 0.5 * p_occupied))
     ax = fig.axes[0] if ax is None else ax
     ax.plot(xy[~found, 0], xy[~found, 1], "s", color="tab:red", ms=1.5, mew=0,
             label=f"missed true cells ({int((~found).sum())} of {len(xy)})")

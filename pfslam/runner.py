@@ -8,8 +8,9 @@
 
 Writes into ``--out``:
 
-* ``map.png`` — the study's figure (log-odds map in gray, free black and occupied white, the
-  estimated trajectory in green; dead reckoning and ground truth overlaid where known);
+* ``map.png`` — the map in the ROS convention (free white, occupied black, unknown gray: the cells of
+  ``map.pgm``), cropped to what was seen, with the estimated trajectory in green and dead reckoning and
+  ground truth overlaid where known (:func:`pfslam.plotting.plot_slam_map`);
 * ``trajectory.tum`` — the estimate after each scan (TUM format, for ``evo`` and ``pfslam evaluate``);
 * ``map.pgm`` + ``map.yaml`` — the map for ROS ``map_server``;
 * ``neff.png`` and, with ground truth, ``error.png`` (error over time);
@@ -239,9 +240,8 @@ def _write_report(
     if true_pose is not None:
         plot_error_over_time(stamps, est, true_pose, dead_reckoning=dr).savefig(out / "error.png", dpi=120)
     for k, lo, g in result.snapshots:
-        plot_slam_map(lo, g, track=est[: k + 1], title=f"{log.name}: map after scan {k}").savefig(
-            out / f"map_scan{k:06d}.png", dpi=100
-        )
+        snap = plot_slam_map(lo, g, track=est[: k + 1], title=f"{log.name}: map after scan {k}")
+        snap.savefig(out / f"map_scan{k:06d}.png", dpi=snap.dpi)  # the resolution plot_slam_map chose (>= 1000 px)
     from .texture import write_texture_outputs  # texture.png and texture_* when the data set has RGB-D
 
     m.update(write_texture_outputs(log, stamps, est, out, truth=truth))

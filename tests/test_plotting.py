@@ -13,6 +13,7 @@ from pfslam.plotting import (
     plot_error_over_time,
     plot_neff,
     plot_slam_map,
+    update_slam_map,
 )
 
 
@@ -22,7 +23,7 @@ def _rgb(fig):
     return np.asarray(canvas.buffer_rgba())[..., :3]
 
 
-def test_map_shows_free_black_occupied_white_the_right_way_up():
+def test_map_shows_free_white_occupied_black_the_right_way_up():
     grid = GridSpec(1.0, 0.0, 0.0, 2, 2)
     lo = np.array([[-20.0, -20.0], [20.0, 20.0]])  # bottom row (y in [0, 1)) free, top row occupied
     fig = plot_slam_map(lo, grid)
@@ -34,8 +35,82 @@ def test_map_shows_free_black_occupied_white_the_right_way_up():
     rgb = _rgb(fig)
     h = rgb.shape[0]
     (xb, yb), (xt, yt) = ax.transData.transform([[1.0, 0.5], [1.0, 1.5]])
-    assert rgb[int(h - yb), int(xb)].max() < 10  # free → black
-    assert rgb[int(h - yt), int(xt)].min() > 245  # occupied → white
+    assert rgb[int(h - yb), int(xb)].min() > 245  # free → white
+    assert rgb[int(h - yt), int(xt)].max() < 10  # occupied → black
+    study = plot_slam_map(lo, grid, style="study")  # the study's display, for the one comparison
+    rgb = _rgb(study)
+    assert rgb[int(h - yb), int(xb)].max() < 10 and rgb[int(h - yt), int(xt)].min() > 245
+    with pytest.raises(ValueError, match="style"):
+        plot_slam_map(lo, grid, style="rviz")
+
+
+def _saved_map(tmp_path, lo, grid, **kw):
+    """Draw a map, save it with the report's save_figure, return the PNG as (H, W, 3) uint8 and the figure."""
+    from PIL import Image
+
+    from pfslam.report.outputs import save_figure
+
+    fig = plot_slam_map(lo, grid, **kw)
+    path = save_figure(fig, "map", tmp_path)
+    return np.asarray(Image.open(path).convert("RGB")), fig
+
+
+def _pixel(png, fig, xy_m):
+    """The saved PNG's colour at a world point (the figure is saved at fig.dpi, without cropping)."""
+    ax = fig.axes[0]
+    fig.canvas.draw()  # constrained layout places the axes
+    x_px, y_px = ax.transData.transform(xy_m)
+    return png[int(round(png.shape[0] - y_px)), int(round(x_px))]
+
+
+def test_the_saved_map_png_is_ros_convention_and_at_least_1000_px_wide(tmp_path):
+    """A 30 m × 20 m map at 5 cm: free white, occupied black, unknown gray, >= 1000 px, walls several px."""
+    grid = GridSpec(0.05, 0.0, 0.0, 400, 600)
+    lo = np.zeros(grid.shape)
+    lo[:, :300] = -5.0  # the left half seen free, the right half never seen
+    wall_col = 150  # a one-cell wall at x in [7.5, 7.55)
+    lo[:, wall_col] = 5.0
+    png, fig = _saved_map(tmp_path, lo, grid, crop_margin_m=None)
+    assert png.shape[1] >= 1000
+    assert _pixel(png, fig, (3.0, 10.0)).min() >= 250  # free: white (map_saver's 254)
+    assert abs(int(_pixel(png, fig, (22.0, 10.0))[0]) - 205) <= 2  # unknown: map_saver's gray 205
+    assert _pixel(png, fig, (7.525, 10.0)).max() <= 5  # occupied: black
+    # the one-cell wall is several pixels wide in the PNG (a row of pixels across it)
+    ax = fig.axes[0]
+    (x0, y), (x1, _) = ax.transData.transform([(6.0, 10.0), (9.0, 10.0)])
+    row = png[int(round(png.shape[0] - y)), int(round(x0)) : int(round(x1)), 0]
+    assert int((row <= 5).sum()) >= 3
+    # the map itself is untouched by the thickening (display only)
+    assert (lo[:, wall_col] == 5.0).all() and (lo[:, wall_col + 1] == -5.0).all()
+
+
+def test_a_large_map_is_thickened_for_display_and_a_small_one_upscaled(tmp_path):
+    big = GridSpec(0.05, 0.0, 0.0, 2000, 2000)  # 100 m: a cell is under a pixel at 1600 px
+    lo = np.full(big.shape, -5.0)
+    lo[:, 1000] = 5.0
+    png, fig = _saved_map(tmp_path, lo, big, crop_margin_m=None)
+    assert 1000 <= png.shape[1] <= 1700
+    ax = fig.axes[0]
+    (x0, y), (x1, _) = ax.transData.transform([(45.0, 50.0), (55.0, 50.0)])
+    row = png[int(round(png.shape[0] - y)), int(round(x0)) : int(round(x1)), 0]
+    assert int((row <= 5).sum()) >= 3, "a one-cell wall in a 100 m map is still visible"
+    small = GridSpec(0.5, 0.0, 0.0, 4, 4)  # 2 m × 2 m: nearest-neighbour upscaling, no blur
+    lo = np.full(small.shape, -5.0)
+    lo[:, 2] = 5.0
+    png, fig = _saved_map(tmp_path, lo, small, crop_margin_m=None)
+    assert png.shape[1] >= 1000
+    values = set(np.unique(png[..., 0]).tolist())
+    assert {0, 254} <= values
+
+
+def test_update_slam_map_redraws_an_animation_frame():
+    grid = GridSpec(1.0, 0.0, 0.0, 2, 2)
+    fig = plot_slam_map(np.zeros(grid.shape), grid)
+    ax = fig.axes[0]
+    image = update_slam_map(ax, np.array([[5.0, -5.0], [0.0, 0.0]]), grid)
+    assert (np.asarray(image.get_array()) * 255).round().tolist() == [[0.0, 254.0], [205.0, 205.0]]
+    with pytest.raises(ValueError, match="no map"):
+        update_slam_map(Figure().add_subplot(), np.zeros((2, 2)), grid)
 
 
 def test_map_overlays_paths_with_a_legend():

@@ -44,6 +44,9 @@ def _check_name(name: str) -> str:
 def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
     """Save a matplotlib figure as ``<out>/figures/<name>.png`` at :data:`FIGURE_DPI`.
 
+    A figure that holds an occupancy map (:func:`pfslam.plotting.plot_slam_map`) is saved at its own,
+    higher, resolution: at least :data:`pfslam.plotting.MAP_MIN_WIDTH_PX` pixels wide.
+
     Parameters
     ----------
     fig : matplotlib.figure.Figure
@@ -63,8 +66,12 @@ def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = No
         return None
     path = root / "figures" / f"{name}.png"
     path.parent.mkdir(parents=True, exist_ok=True)
+    # a figure holding an occupancy map keeps the resolution plot_slam_map gave it (walls visible)
+    from ..plotting import holds_map
+
+    dpi = max(FIGURE_DPI, float(fig.dpi)) if holds_map(fig) else FIGURE_DPI
     # no Software/date metadata: the same figure gives the same bytes
-    fig.savefig(path, dpi=FIGURE_DPI, format="png", metadata={"Software": None})
+    fig.savefig(path, dpi=dpi, format="png", metadata={"Software": None})
     return path
 
 
