@@ -58,21 +58,24 @@ def logodds_image(logodds: ArrayLike, clip: float = 10.0) -> np.ndarray:
 
 def occupancy_image(
     logodds: ArrayLike,
-    occupied_thresh: float = 0.65,
-    free_thresh: float = 0.196,
+    occupied_above: float = 0.0,
+    free_below: float = 0.0,
     thicken_cells: int = 0,
 ) -> np.ndarray:
-    """Gray levels in ``[0, 1]`` of a log-odds map in the ROS convention: the pixels of ``map.pgm``.
+    """Gray levels in ``[0, 1]`` of a log-odds map in the ROS convention (``map_saver``'s pixel values).
 
-    The cells are classified as ``map_saver`` does (:func:`pfslam.export.logodds_to_pixels`): occupied
-    (``p > occupied_thresh``) black 0, free (``p < free_thresh``) white 254/255, otherwise unknown gray
-    205/255 — what ``map_server`` serves and RViz shows.
+    Occupied cells (log-odds above ``occupied_above``) black 0, free cells (below ``free_below``) white
+    254/255, the rest unknown gray 205/255: the colours of a ``map_server`` map in RViz. The defaults
+    draw the map's own decision: occupied where the filter counts a cell occupied
+    (``MapConfig.occupied_threshold``, 0), free where the evidence says free, gray where there is none.
+    (:func:`pfslam.export.write_map_pgm_yaml` classifies with ``map_saver``'s probability thresholds
+    instead, 0.65 and 0.196, which with the study's ±log 4 steps call a cell free after two passes.)
 
     Parameters
     ----------
     logodds : (R, C) array_like of float
-    occupied_thresh, free_thresh : float
-        Occupancy-probability thresholds, as in a ``map_server`` YAML file.
+    occupied_above, free_below : float
+        Log-odds thresholds, ``free_below <= occupied_above``.
     thicken_cells : int
         For display only: occupied cells also blacken their neighbours up to this many cells away
         (a square dilation), so that one-cell walls stay visible when a cell is smaller than a pixel.
@@ -86,17 +89,22 @@ def occupancy_image(
     >>> (occupancy_image([[5.0, -5.0, 0.0]]) * 255).round().tolist()
     [[0.0, 254.0, 205.0]]
     """
-    from .export import PGM_OCCUPIED, logodds_to_pixels
+    from .export import PGM_FREE, PGM_OCCUPIED, PGM_UNKNOWN
 
-    pixels = logodds_to_pixels(logodds, occupied_thresh, free_thresh)
+    if free_below > occupied_above:
+        raise ValueError(f"need free_below <= occupied_above, got {free_below} > {occupied_above}")
     if thicken_cells < 0:
         raise ValueError(f"thicken_cells must be >= 0, got {thicken_cells}")
+    lo = np.asarray(logodds, dtype=np.float64)
+    wall = lo > occupied_above
     if thicken_cells > 0:
         from scipy import ndimage
 
         k = 2 * int(thicken_cells) + 1
-        wall = ndimage.binary_dilation(pixels == PGM_OCCUPIED, structure=np.ones((k, k), dtype=bool))
-        pixels = np.where(wall, PGM_OCCUPIED, pixels).astype(np.uint8)
+        wall = ndimage.binary_dilation(wall, structure=np.ones((k, k), dtype=bool))
+    pixels = np.full(lo.shape, PGM_UNKNOWN, dtype=np.float64)
+    pixels[lo < free_below] = PGM_FREE
+    pixels[wall] = PGM_OCCUPIED
     return pixels / 255.0
 
 
@@ -113,7 +121,7 @@ def _map_values(lo: np.ndarray, style: dict[str, Any]) -> np.ndarray:
 
             img = ndimage.grey_dilation(img, size=(2 * k + 1, 2 * k + 1))  # white walls thickened
         return img
-    return occupancy_image(lo, style["occupied_thresh"], style["free_thresh"], k)
+    return occupancy_image(lo, style["occupied_above"], style["free_below"], k)
 
 
 def holds_map(fig: Figure) -> bool:
@@ -146,15 +154,15 @@ def plot_slam_map(
     ax: Axes | None = None,
     title: str | None = None,
     crop_margin_m: float | None = 1.0,
-    occupied_thresh: float = 0.65,
-    free_thresh: float = 0.196,
+    occupied_above: float = 0.0,
+    free_below: float = 0.0,
     style: str = "ros",
+    view_m: tuple[float, float, float, float] | None = None,
 ) -> Figure:
     """An occupancy map in the ROS convention, with the estimated path and, when known, truth and odometry.
 
     Every map of the book, the report and ``pfslam run`` (``map.png``) is drawn here. Free cells are
-    white, occupied black, unknown gray, as ``map_server`` and RViz show a map
-    (:func:`occupancy_image`: the same classification as the ``map.pgm`` that ``pfslam run`` writes).
+    white, occupied black, unknown gray, as ``map_server`` and RViz show a map (:func:`occupancy_image`).
     The view is cropped to what was seen, and the figure's resolution is raised until the map is at
     least :data:`MAP_MIN_WIDTH_PX` pixels wide and a cell at least :data:`MAP_WALL_PX` pixels (up to
     about :data:`MAP_MAX_WIDTH_PX` pixels: beyond that, walls are thickened for display only, the map
@@ -177,11 +185,14 @@ def plot_slam_map(
     crop_margin_m : float or None
         Show only the mapped cells (log-odds ≠ 0) and the paths, plus this margin; ``None`` shows the
         whole grid (which grows in chunks and is mostly unknown).
-    occupied_thresh, free_thresh : float
-        Occupancy-probability thresholds of the classification (``map_saver``'s defaults).
+    occupied_above, free_below : float
+        Log-odds thresholds of the classification (:func:`occupancy_image`): by default the filter's
+        own, occupied above 0 (``MapConfig.occupied_threshold``), free below 0.
     style : {"ros", "study"}
         ``"study"`` draws the study's display instead (:func:`logodds_image`: free black, occupied
         white), for the one figure that compares the two.
+    view_m : (x_min, x_max, y_min, y_max), optional
+        Show this window instead (metres; a zoom): the resolution and the wall thickening follow it.
 
     Returns
     -------
@@ -202,8 +213,12 @@ def plot_slam_map(
             lo_xy, hi_xy = pts.min(axis=0) - crop_margin_m, pts.max(axis=0) + crop_margin_m
             x0, y0 = max(x0, lo_xy[0]), max(y0, lo_xy[1])
             x1, y1 = min(x1, hi_xy[0]), min(y1, hi_xy[1])
+    if view_m is not None:
+        x0, x1, y0, y1 = (float(v) for v in view_m)
+        if not (x1 > x0 and y1 > y0):
+            raise ValueError(f"view_m must be (x_min, x_max, y_min, y_max) with max > min, got {view_m}")
     thicken = _map_resolution(fig, ax, x1 - x0, y1 - y0, grid.resolution_m)
-    look = {"style": style, "occupied_thresh": occupied_thresh, "free_thresh": free_thresh, "thicken_cells": thicken}
+    look = {"style": style, "occupied_above": occupied_above, "free_below": free_below, "thicken_cells": thicken}
     image = ax.imshow(_map_values(lo, look), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0,
                       interpolation="nearest")
     _MAP_IMAGES[image] = look
@@ -807,8 +822,8 @@ def plot_map_vs_truth(
     inside = grid.contains(cells)
     found = np.zeros(len(xy), dtype=bool)
     found[inside] = near[cells[inside, 0], cells[inside, 1]]
-    p_occupied = 1.0 / (1.0 + np.exp(-np.clip(occupied_threshold, -50.0, 50.0)))  # the threshold as a probability
-    fig = plot_slam_map(lo, grid, ax=ax, title=title, occupied_thresh=p_occupied, free_thresh=min(0.196, 0.5 * p_occupied))
+    fig = plot_slam_map(lo, grid, ax=ax, title=title, occupied_above=occupied_threshold,
+                        free_below=min(0.0, occupied_threshold))
     ax = fig.axes[0] if ax is None else ax
     ax.plot(xy[~found, 0], xy[~found, 1], "s", color="tab:red", ms=1.5, mew=0,
             label=f"missed true cells ({int((~found).sum())} of {len(xy)})")

@@ -8,8 +8,8 @@
 
 Writes into ``--out``:
 
-* ``map.png`` — the map in the ROS convention (free white, occupied black, unknown gray: the cells of
-  ``map.pgm``), cropped to what was seen, with the estimated trajectory in green and dead reckoning and
+* ``map.png`` — the map in the ROS convention (free white, occupied black, unknown gray, as RViz
+  shows ``map.pgm``), cropped to what was seen, with the estimated trajectory in green and dead reckoning and
   ground truth overlaid where known (:func:`pfslam.plotting.plot_slam_map`);
 * ``trajectory.tum`` — the estimate after each scan (TUM format, for ``evo`` and ``pfslam evaluate``);
 * ``map.pgm`` + ``map.yaml`` — the map for ROS ``map_server``;
