@@ -1,8 +1,10 @@
 """The built book in a real browser: headless Chromium opens every page from file:// with no network.
 
 Checks, on each page: no request failed and none went anywhere but ``file:``/``data:``/``blob:``;
-no JavaScript error; math rendered by MathJax; every image decoded; ipywidgets rendered from their
-saved state; the animation player's controls present. A screenshot of each page goes to
+no JavaScript error; math rendered by MathJax; every image decoded; no ipywidgets control (it could
+not respond without a kernel); the animation player's controls present. The explorers (pfslam.explorer)
+answer: moving a slider or picking from a menu changes the figure. At 400 px the sidebar button opens
+the navigation. A screenshot of each page goes to
 ``build/screenshots/`` for a person to look at. Search is checked on ``search.html``.
 
 Needs the built book (``make book``; ``make test`` builds it first) and ``/usr/bin/chromium``
@@ -111,15 +113,10 @@ def test_page_renders_offline(browser: Any, page_path: Path) -> None:
             page.evaluate("() => MathJax.startup.promise")
             assert page.locator("mjx-container").count() > 0, "MathJax rendered no math"
             assert page.locator("mjx-merror").count() == 0, "MathJax reports a TeX error"
-        if "application/vnd.jupyter.widget-view+json" in source:
-            # a rendered control (slider, dropdown, toggle...) or container, drawn from the saved state
-            page.wait_for_selector(".jupyter-widgets.widget-inline-hbox, .jupyter-widgets.widget-box", timeout=20_000)
-            page.wait_for_function("() => !document.body.innerText.includes('Loading widget')")
-            assert "Error displaying widget" not in page.inner_text("body")
-            n_views = source.count('type="application/vnd.jupyter.widget-view+json"')
-            assert page.locator(".jupyter-widgets").count() >= n_views, "fewer rendered widgets than saved views"
-            # the explorer's saved output (its figure) is shown
-            assert page.locator(".jupyter-widgets-output-area img, .widget-output img").count() >= 1
+        # an ipywidgets view in the static page would be a control that moves while its figure cannot
+        # (no kernel): explorers are pfslam.explorer's precomputed HTML, the live interact cell is removed
+        assert 'type="application/vnd.jupyter.widget-view+json"' not in source, \
+            "an ipywidgets control is shown: it cannot respond without a kernel (use pfslam.explorer)"
         if 'class="animation"' in source:
             for title in ("Play", "Pause", "Next frame", "Previous frame", "Last frame", "First frame"):
                 assert page.locator(f".anim-buttons button[title='{title}']").count() >= 1, f"no {title!r} button"
@@ -132,6 +129,48 @@ def test_page_renders_offline(browser: Any, page_path: Path) -> None:
     assert log.remote == [], f"requests to non-file URLs: {log.remote}"
     assert log.failed == [], f"failed requests: {log.failed}"
     assert log.errors == [], f"JavaScript errors: {log.errors}"
+
+
+def _explorer_pages() -> list[Path]:
+    return [p for p in _pages() if 'class="pfslam-explorer"' in p.read_text()]
+
+
+@pytest.mark.parametrize("page_path", _explorer_pages(), ids=lambda p: str(p.relative_to(HTML)))
+def test_explorers_change_their_figure_without_a_kernel(browser: Any, page_path: Path) -> None:
+    """Every control of every explorer on the page: moved (keyboard) or picked (menu), the figure changes."""
+    context, page, log = _open(browser, page_path.as_uri())
+    try:
+        explorers = page.locator(".pfslam-explorer")
+        for e in range(explorers.count()):
+            explorer = explorers.nth(e)
+            explorer.scroll_into_view_if_needed()
+            moved = 0
+            img = explorer.locator("img")
+            for kind in ("input[type=range]", "select"):
+                controls = explorer.locator(kind)
+                for c in range(controls.count()):
+                    control = controls.nth(c)
+                    before = img.get_attribute("src")
+                    if kind == "select":
+                        options = control.locator("option")
+                        current = control.input_value()
+                        other = next(options.nth(i).get_attribute("value") for i in range(options.count())
+                                     if options.nth(i).get_attribute("value") != current)
+                        control.select_option(other)
+                    else:
+                        control.focus()
+                        start = control.input_value()
+                        page.keyboard.press("End" if start != control.get_attribute("max") else "Home")
+                        assert control.input_value() != start, "the slider did not move"
+                    after = img.get_attribute("src")
+                    # equal figures are stored once: a move may show the same figure, but not for every control
+                    moved += after != before
+                    page.wait_for_function("img => img.complete && img.naturalWidth > 0", arg=img.element_handle())
+            assert moved >= 1, f"no control of explorer {e} changed its figure"
+        page.screenshot(path=str(SCREENSHOTS / ("explorer--" + _screenshot_name(page_path))), full_page=False)
+    finally:
+        context.close()
+    assert log.errors == [] and log.remote == [] and log.failed == [], (log.errors, log.remote, log.failed)
 
 
 def test_index_and_search(browser: Any) -> None:
