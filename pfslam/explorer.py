@@ -40,6 +40,9 @@ MAX_IMAGES = 40
 EXPLORER_DPI = 72
 """Resolution of an explorer's figures, except maps (see the module docstring)."""
 
+EXPLORER_COLOURS = 128
+"""Palette size of an explorer's PNGs (a quarter of the bytes of full colour, no visible loss)."""
+
 
 @dataclass(frozen=True)
 class Control:
@@ -111,13 +114,26 @@ def near(values: Sequence[float], x: float) -> float:
     return min(values, key=lambda v: abs(float(v) - float(x)))
 
 
-def figure_png(fig: Figure, dpi: float = EXPLORER_DPI) -> bytes:
-    """The figure as PNG bytes (no metadata: the same figure gives the same bytes); maps at ``fig.dpi``."""
+def figure_png(fig: Figure, dpi: float = EXPLORER_DPI, colours: int | None = None) -> bytes:
+    """The figure as PNG bytes (no metadata: the same figure gives the same bytes); maps at ``fig.dpi``.
+
+    ``colours`` reduces the image to that many palette colours (median cut, no dithering): about a
+    quarter of the bytes for figures of lines, dots and flat map cells. ``None`` keeps every colour.
+    """
     from .plotting import holds_map
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=max(dpi, float(fig.dpi)) if holds_map(fig) else dpi, metadata={"Software": None})
-    return buf.getvalue()
+    if colours is None:
+        return buf.getvalue()
+    from PIL import Image
+
+    buf.seek(0)
+    small = Image.open(buf).convert("RGB").quantize(colors=colours, method=Image.Quantize.MEDIANCUT,
+                                                      dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    small.save(out, format="PNG", optimize=True)
+    return out.getvalue()
 
 
 def _close(fig: Figure) -> None:
@@ -140,6 +156,8 @@ class Explorer:
         Resolution of the stored figures (maps: their own, see :func:`figure_png`).
     caption : str, optional
         A line under the figure.
+    colours : int or None
+        Palette size of the stored PNGs (:func:`figure_png`); ``None``: lossless.
 
     Attributes
     ----------
@@ -150,7 +168,7 @@ class Explorer:
     """
 
     def __init__(self, draw: Callable[..., Figure], controls: Sequence[Control], dpi: float = EXPLORER_DPI,
-                 caption: str | None = None) -> None:
+                 caption: str | None = None, colours: int | None = EXPLORER_COLOURS) -> None:
         self.controls = list(controls)
         if not self.controls:
             raise ValueError("an explorer needs at least one control")
@@ -171,7 +189,7 @@ class Explorer:
             fig = draw(**{c.name: c.values[i] for c, i in zip(self.controls, combo)})
             if not isinstance(fig, Figure):
                 raise TypeError(f"draw must return a matplotlib Figure, got {type(fig).__name__}")
-            png = figure_png(fig, dpi)
+            png = figure_png(fig, dpi, colours)
             _close(fig)
             self.index[",".join(map(str, combo))] = seen.setdefault(png, len(seen))
             if seen[png] == len(self.images):

@@ -129,15 +129,16 @@ def holds_map(fig: Figure) -> bool:
     return any(im in _MAP_IMAGES for ax in fig.axes for im in ax.get_images())
 
 
-def _map_resolution(fig: Figure, ax: Axes, view_w_m: float, view_h_m: float, resolution_m: float) -> int:
+def _map_resolution(fig: Figure, ax: Axes, view_w_m: float, view_h_m: float, resolution_m: float,
+                    min_width_px: float = MAP_MIN_WIDTH_PX) -> int:
     """Raise ``fig``'s dpi so that the map is wide enough; return how many cells walls are thickened by."""
     fig_w_in, fig_h_in = fig.get_size_inches()
     pos = ax.get_position()
     ax_w_in, ax_h_in = pos.width * fig_w_in, pos.height * fig_h_in
     map_w_in = max(1e-3, min(ax_w_in, ax_h_in * view_w_m / max(view_h_m, 1e-9)))  # aspect "equal"
     cells = max(1.0, view_w_m / resolution_m)
-    want_dpi = max(MAP_MIN_WIDTH_PX / fig_w_in, MAP_WALL_PX * cells / map_w_in)
-    cap_dpi = max(fig.dpi, MAP_MAX_WIDTH_PX / fig_w_in)
+    want_dpi = max(min_width_px / fig_w_in, MAP_WALL_PX * cells / map_w_in)
+    cap_dpi = max(fig.dpi, max(MAP_MAX_WIDTH_PX, min_width_px) / fig_w_in)
     dpi = max(float(fig.dpi), min(want_dpi, cap_dpi))
     if dpi > fig.dpi:
         fig.set_dpi(dpi)
@@ -158,6 +159,7 @@ def plot_slam_map(
     free_below: float = 0.0,
     style: str = "ros",
     view_m: tuple[float, float, float, float] | None = None,
+    min_width_px: float = MAP_MIN_WIDTH_PX,
 ) -> Figure:
     """An occupancy map in the ROS convention, with the estimated path and, when known, truth and odometry.
 
@@ -193,6 +195,9 @@ def plot_slam_map(
         white), for the one figure that compares the two.
     view_m : (x_min, x_max, y_min, y_max), optional
         Show this window instead (metres; a zoom): the resolution and the wall thickening follow it.
+    min_width_px : float
+        The figure's width in pixels is raised to at least this. Lower it only where a figure is
+        rendered many times (an animation's frames); walls stay at least :data:`MAP_WALL_PX` thick.
 
     Returns
     -------
@@ -217,7 +222,7 @@ def plot_slam_map(
         x0, x1, y0, y1 = (float(v) for v in view_m)
         if not (x1 > x0 and y1 > y0):
             raise ValueError(f"view_m must be (x_min, x_max, y_min, y_max) with max > min, got {view_m}")
-    thicken = _map_resolution(fig, ax, x1 - x0, y1 - y0, grid.resolution_m)
+    thicken = _map_resolution(fig, ax, x1 - x0, y1 - y0, grid.resolution_m, min_width_px)
     look = {"style": style, "occupied_above": occupied_above, "free_below": free_below, "thicken_cells": thicken}
     image = ax.imshow(_map_values(lo, look), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0,
                       interpolation="nearest")

@@ -77,6 +77,23 @@ def test_make_offline_strips_the_player_stylesheet_and_rejects_other_remote_load
         report.make_offline(path)
 
 
+def test_widget_state_of_removed_cells_is_dropped(tmp_path: Path) -> None:
+    """A live interact cell the book removes leaves no widget state (the page would load the manager for nothing)."""
+    view = {"application/vnd.jupyter.widget-view+json": {"model_id": "m1", "version_major": 2, "version_minor": 0}}
+    live = nbformat.v4.new_code_cell("interact(...)", metadata={"tags": ["remove-cell"]})
+    live.outputs = [nbformat.v4.new_output("display_data", data=dict(view))]
+    nb = nbformat.v4.new_notebook(cells=[live])
+    nb.metadata["widgets"] = {"application/vnd.jupyter.widget-state+json": {"state": {}}}
+    path = tmp_path / "a.ipynb"
+    nbformat.write(nb, path)
+    report.make_offline(path)
+    assert "widgets" not in nbformat.read(path, as_version=4).metadata
+    shown = nbformat.v4.new_code_cell("a widget the book shows")
+    shown.outputs = [nbformat.v4.new_output("display_data", data=dict(view))]
+    nb.cells.append(shown)
+    assert report.drop_unshown_widget_state(nb) is False and "widgets" in nb.metadata
+
+
 def test_report_pages_gather_figures_and_metrics(tmp_path: Path) -> None:
     """One page per data set with its figures and metrics; a summary table across data sets."""
     import matplotlib.pyplot as plt

@@ -420,8 +420,30 @@ def make_offline(notebook: str | os.PathLike[str]) -> int:
             if m:
                 raise ValueError(f"{path}: cell {i} has an HTML output that loads a remote resource: {m.group(0)!r}...")
             data["text/html"] = text
+    drop_unshown_widget_state(nb)
     nbformat.write(nb, path)
     return removed
+
+
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+
+
+def drop_unshown_widget_state(nb: Any) -> bool:
+    """Remove the saved ipywidgets state when no cell the book shows displays a widget; whether it did.
+
+    The explorers' live ``interact`` cells are tagged ``remove-cell`` (without a kernel their controls
+    could not redraw anything; :mod:`pfslam.explorer` gives the book its precomputed explorers): their
+    state would only make the page load the widget manager and the live figure for nothing.
+    """
+    if "widgets" not in nb.metadata:
+        return False
+    for cell in nb.cells:
+        if "remove-cell" in cell.get("metadata", {}).get("tags", []) or "remove-output" in cell.get("metadata", {}).get("tags", []):
+            continue
+        if any(WIDGET_VIEW in output.get("data", {}) for output in cell.get("outputs", [])):
+            return False
+    del nb.metadata["widgets"]
+    return True
 
 
 def _execute_cached(layout: Layout, chapter: Chapter, out: Path, run_dir: Path,
