@@ -44,6 +44,7 @@ from .mapping import LOG4
 from .motion import noise_vector
 from .rbpf import ProposalConfig as RbpfProposalConfig
 from .rbpf import SensorModelConfig
+from .rbpf import RbpfConfig
 from .resample import RESAMPLERS
 
 NoiseSpec = float | tuple[float, float, float]
@@ -632,6 +633,11 @@ class RbpfSection:
         Tile side in cells (a power of two).
     trace_misses : bool
         Trace every beam into the maps' miss counts (free space in :meth:`pfslam.slam.ParticleSlam.map`).
+    min_hit_ratio : float or None
+        The field keeps the cells hit in at least this fraction of the scans that saw them
+        (:attr:`pfslam.rbpf.RbpfConfig.min_hit_ratio`); ``None``: every cell ever hit.
+    count_per_scan : bool
+        Hits and misses counted once per cell and scan (:attr:`pfslam.rbpf.RbpfConfig.count_per_scan`).
     sensor : pfslam.rbpf.SensorModelConfig
         The end-point model: σ, the field's reach, and the beam-correlation length (no temperature).
     proposal : pfslam.rbpf.ProposalConfig
@@ -641,6 +647,8 @@ class RbpfSection:
     enabled: bool = False
     tile_cells: int = 32
     trace_misses: bool = False
+    min_hit_ratio: float | None = RbpfConfig.min_hit_ratio
+    count_per_scan: bool = RbpfConfig.count_per_scan
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: RbpfProposalConfig = field(default_factory=RbpfProposalConfig)
 

@@ -223,6 +223,10 @@ class RbpfConfig:
         beam here; measured with the window's plain Gaussian prior) FR079 seed 0 gained (0.071 →
         0.058 m) but Intel seed 1 broke (1.5 m; 1.9 m with the miss margin), its short relations
         too (0.075 m): per beam, walls lose more than people. Not measured with the heavy tails.
+    count_per_scan : bool
+        The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
+        (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);
+        ``False``: per end point and per beam.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -239,6 +243,7 @@ class RbpfConfig:
     ground_height_m: float = 0.1
     trace_misses: bool = False
     min_hit_ratio: float | None = None
+    count_per_scan: bool = True
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -390,7 +395,8 @@ class Rbpf:
         self.maps = TiledMaps(n, config.resolution_m, config.tile_cells, s.sigma_m, s.max_dist_m,
                               half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m,
                               min_hit_ratio=config.min_hit_ratio,
-                              miss_margin_cells=int(math.ceil(s.sigma_m / config.resolution_m - 1e-9)))
+                              miss_margin_cells=int(math.ceil(s.sigma_m / config.resolution_m - 1e-9)),
+                              per_scan=config.count_per_scan)
         self.poses: F64 = np.zeros((n, 3))  # at the last update
         self.log_w: F64 = np.full(n, -math.log(n))
         self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame

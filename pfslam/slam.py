@@ -393,7 +393,8 @@ def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
     return RbpfConfig(
         particles=cfg.particles, update_travel_m=g.travel_m, update_turn_rad=g.turn_rad, resample_threshold=cfg.resample.threshold,
         resampler=cfg.resample.method, resolution_m=cfg.map.resolution_m, tile_cells=r.tile_cells,
-        map_half_width_m=cfg.map.half_width_m, trace_misses=r.trace_misses, sensor=r.sensor, proposal=r.proposal,
+        map_half_width_m=cfg.map.half_width_m, trace_misses=r.trace_misses, min_hit_ratio=r.min_hit_ratio,
+        count_per_scan=r.count_per_scan, sensor=r.sensor, proposal=r.proposal,
     )  # fmt: skip
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pfslam.frontend.hitmiss import HitCounts, trace_misses
+from pfslam.frontend.hitmiss import HitCounts, HitMissCounts, trace_misses
 from pfslam.maps.tiles import TiledMaps, splat_offsets
 from pfslam.frontend.scanmatch import scan_log_likelihood
 
@@ -172,7 +172,7 @@ def test_free_tiles_are_recycled_and_stats() -> None:
     m.write(np.full((3, 3), 0.01), [0.05, 0.05], pts, pts)  # detaches: reuses the freed slots first
     assert m.stats().tiles_high == high
     assert m.stats().bytes_per_particle == pytest.approx(
-        (m.stats().tiles_live * 8 * 8 * 8 + m.tables.nbytes) / 3)
+        (m.stats().tiles_live * 8 * 8 * 12 + m.tables.nbytes) / 3)
 
 
 def test_bad_arguments() -> None:
@@ -211,11 +211,12 @@ def test_a_cell_seen_through_leaves_the_field_and_comes_back() -> None:
     assert field[r, c] == 0.0
 
 
-def test_random_writes_with_a_hit_ratio_keep_the_exact_field() -> None:
+@pytest.mark.parametrize("per_scan", [False, True])
+def test_random_writes_with_a_hit_ratio_keep_the_exact_field(per_scan: bool) -> None:
     rng = np.random.default_rng(11)
     n = 3
     m = TiledMaps(n, resolution_m=0.1, tile_cells=4, sigma_m=0.1, max_dist_m=0.25, half_width_m=1.0, grow_m=0.5,
-                  min_hit_ratio=0.4)
+                  min_hit_ratio=0.4, per_scan=per_scan)
     walls = rng.uniform(-1.0, 1.0, size=(12, 2))
     for step in range(40):
         if rng.random() < 0.3:
@@ -244,3 +245,27 @@ def test_the_miss_margin_spares_the_cells_next_to_a_beams_end() -> None:
     misses, _ = m.dense(0, "misses", crop=False)
     assert sorted(map(tuple, np.argwhere(misses > 0).tolist())) == sorted(map(tuple, want.tolist()))
     assert len(want) < len(trace_misses(spec, origin, end))
+
+
+def test_per_scan_counts_are_those_of_hitmisscounts() -> None:
+    # one hit or one miss per cell and scan, no miss where the scan hit: the one-particle counts
+    rng = np.random.default_rng(5)
+    kw = dict(resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=3.0)
+    m = TiledMaps(2, **kw, miss_margin_cells=1, per_scan=True)
+    per_beam = TiledMaps(2, **kw, miss_margin_cells=1)
+    ref = HitMissCounts(m.grid, end_margin_cells=1)
+    wall = np.c_[np.full(40, 1.5), np.linspace(-1.0, 1.0, 40)]
+    for _ in range(6):
+        pose = np.r_[rng.normal(0.0, 0.1, 2), rng.normal(0.0, 0.05)]
+        mover = rng.uniform(-0.5, 0.5, size=(3, 2)) + [0.8, 0.0]
+        pts = np.r_[wall, mover]
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        world = pose[:2] + pts @ np.array([[c, s], [-s, c]])
+        m.write(np.tile(pose, (2, 1)), [0.0, 0.0], pts, pts)
+        per_beam.write(np.tile(pose, (2, 1)), [0.0, 0.0], pts, pts)
+        ref.add_scan(pose[:2], world, world)
+    assert m.grid == ref.spec
+    for i in range(2):
+        assert np.array_equal(m.dense(i, "hits", crop=False)[0], ref.hits)
+        assert np.array_equal(m.dense(i, "misses", crop=False)[0], ref.misses)
+    assert per_beam.dense(0, "misses", crop=False)[0].sum() > ref.misses.sum()  # per beam counts more

@@ -100,19 +100,21 @@ def _alloc(refcount, free, state):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, floor):  # pragma: no cover
+def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor):  # pragma: no cover
     t = tables[i, tr, tc]
     if t < 0:
         t = _alloc(refcount, free, state)
         field[t, :, :] = floor
         hits[t, :, :] = 0
         misses[t, :, :] = 0
+        stamp[t, :, :] = -1
         tables[i, tr, tc] = t
     elif refcount[t] > 1:  # shared: detach a private copy
         n = _alloc(refcount, free, state)
         field[n, :, :] = field[t, :, :]
         hits[n, :, :] = hits[t, :, :]
         misses[n, :, :] = misses[t, :, :]
+        stamp[n, :, :] = stamp[t, :, :]
         refcount[t] -= 1
         tables[i, tr, tc] = n
         t = n
@@ -126,7 +128,7 @@ def _occupied(h, m, ratio):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _refield(tables, i, field, hits, misses, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc, sp_val,
+def _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc, sp_val,
              ratio):  # pragma: no cover - compiled
     # cell (r, c) stopped being occupied: every cell of its disc whose value came from it takes the value
     # of its nearest occupied cell (the offsets are sorted nearest first: the first found is the max)
@@ -153,19 +155,65 @@ def _refield(tables, i, field, hits, misses, refcount, free, state, floor, shift
                     v = sp_val[s2]
                     break
         if field[tq, qr & mask, qc & mask] != v:
-            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, refcount, free, state, floor)
+            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, stamp, refcount, free, state, floor)
             field[tq, qr & mask, qc & mask] = v
 
 
 @numba.njit(cache=True)
-def _write(tables, field, hits, misses, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
-           hit_c, sp_dr, sp_dc, sp_val, ratio, margin):  # pragma: no cover - compiled
+def _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hr, hc, sp_dr, sp_dc,
+                sp_val, ratio, scan):  # pragma: no cover - compiled
+    # the hits of map i; scan >= 0: a cell counts one hit per scan (stamped with the scan)
+    _, n_tr, n_tc = tables.shape
+    mask = (1 << shift) - 1
+    rows = n_tr << shift
+    cols = n_tc << shift
+    for h in range(hr.shape[0]):
+        r = hr[h]
+        c = hc[h]
+        if not (0 <= r < rows and 0 <= c < cols):
+            continue
+        t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, stamp, refcount, free, state, floor)
+        if scan >= 0:
+            if stamp[t, r & mask, c & mask] == scan:
+                continue
+            stamp[t, r & mask, c & mask] = scan
+        hv = hits[t, r & mask, c & mask]
+        if hv < 65535:
+            hits[t, r & mask, c & mask] = hv + 1
+        mv = np.int64(misses[t, r & mask, c & mask])
+        if not _occupied(np.int64(hv), mv, ratio) and _occupied(np.int64(hv) + 1, mv, ratio):
+            # a newly occupied cell: the field takes the max with its disc
+            ltr = -1
+            ltc = -1
+            lt = -1
+            for s in range(sp_dr.shape[0]):
+                rr = r + sp_dr[s]
+                cc = c + sp_dc[s]
+                if 0 <= rr < rows and 0 <= cc < cols:
+                    tr = rr >> shift
+                    tc = cc >> shift
+                    if tr != ltr or tc != ltc:
+                        lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor)
+                        ltr = tr
+                        ltc = tc
+                    if field[lt, rr & mask, cc & mask] < sp_val[s]:
+                        field[lt, rr & mask, cc & mask] = sp_val[s]
+
+
+@numba.njit(cache=True)
+def _write(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
+           hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover - compiled
+    # scan >= 0 (per scan): the hits first, stamped, then the misses, a cell at most one per scan and
+    # none where it was hit in this scan (as HitMissCounts); scan < 0 (per beam): misses, then hits
     _, n_tr, n_tc = tables.shape
     mask = (1 << shift) - 1
     rows = n_tr << shift
     cols = n_tc << shift
     for k in range(owner.shape[0]):
         i = owner[k]
+        if scan >= 0:
+            _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r[k],
+                        hit_c[k], sp_dr, sp_dc, sp_val, ratio, scan)
         r0 = origin_rc[k, 0]
         c0 = origin_rc[k, 1]
         ltr = -1
@@ -187,16 +235,20 @@ def _write(tables, field, hits, misses, refcount, free, state, floor, shift, own
                     tr = r >> shift
                     tc = c >> shift
                     if tr != ltr or tc != ltc:
-                        lt = _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, floor)
+                        lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor)
                         ltr = tr
                         ltc = tc
                     m = misses[lt, r & mask, c & mask]
-                    if m < 65535:
+                    fresh = True
+                    if scan >= 0:
+                        fresh = stamp[lt, r & mask, c & mask] != scan
+                        stamp[lt, r & mask, c & mask] = scan
+                    if fresh and m < 65535:
                         misses[lt, r & mask, c & mask] = m + 1
                         h0 = np.int64(hits[lt, r & mask, c & mask])
                         if ratio > 0 and h0 > 0 and _occupied(h0, np.int64(m), ratio) and not _occupied(
                                 h0, np.int64(m) + 1, ratio):  # seen through often enough: forgotten
-                            _refield(tables, i, field, hits, misses, refcount, free, state, floor, shift, r, c,
+                            _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor, shift, r, c,
                                      sp_dr, sp_dc, sp_val, ratio)
                 e2 = 2 * err
                 if e2 > -dr:
@@ -205,32 +257,9 @@ def _write(tables, field, hits, misses, refcount, free, state, floor, shift, own
                 if e2 < dc:
                     err += dc
                     r += sr
-        for h in range(hit_r.shape[1]):
-            r = hit_r[k, h]
-            c = hit_c[k, h]
-            if not (0 <= r < rows and 0 <= c < cols):
-                continue
-            t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, refcount, free, state, floor)
-            hv = hits[t, r & mask, c & mask]
-            if hv < 65535:
-                hits[t, r & mask, c & mask] = hv + 1
-            mv = np.int64(misses[t, r & mask, c & mask])
-            if not _occupied(np.int64(hv), mv, ratio) and _occupied(np.int64(hv) + 1, mv, ratio):
-                # a newly occupied cell: the field takes the max with its disc
-                ltr = -1
-                ltc = -1
-                for s in range(sp_dr.shape[0]):
-                    rr = r + sp_dr[s]
-                    cc = c + sp_dc[s]
-                    if 0 <= rr < rows and 0 <= cc < cols:
-                        tr = rr >> shift
-                        tc = cc >> shift
-                        if tr != ltr or tc != ltc:
-                            lt = _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, floor)
-                            ltr = tr
-                            ltc = tc
-                        if field[lt, rr & mask, cc & mask] < sp_val[s]:
-                            field[lt, rr & mask, cc & mask] = sp_val[s]
+        if scan < 0:
+            _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r[k],
+                        hit_c[k], sp_dr, sp_dc, sp_val, ratio, scan)
 
 
 # --- kernels: the gather (scan likelihood and hill climb through the table) -------------------------
@@ -409,6 +438,12 @@ class TiledMaps:
         A beam counts no miss within this many cells (in rows and in columns) of its end cell (as
         :class:`pfslam.frontend.hitmiss.HitMissCounts`): a wall seen at a grazing angle is not seen
         through by the beams that end on it a cell or two farther.
+    per_scan : bool
+        Count hits and misses per scan, as :class:`pfslam.frontend.hitmiss.HitMissCounts`: a write
+        counts a cell at most one hit or one miss, and no miss where one of its end points fell
+        (the hits are written first). ``False``: per end point and per beam (a cell crossed by two
+        beams of one scan counts two misses). A stamp layer (int32, the write's number) remembers
+        which cells the current write has counted.
 
     Examples
     --------
@@ -422,7 +457,7 @@ class TiledMaps:
 
     def __init__(self, n_maps: int, resolution_m: float = 0.05, tile_cells: int = 32, sigma_m: float = 0.05,
                  max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0,
-                 min_hit_ratio: float | None = None, miss_margin_cells: int = 0) -> None:
+                 min_hit_ratio: float | None = None, miss_margin_cells: int = 0, per_scan: bool = False) -> None:
         if n_maps < 1:
             raise ValueError(f"TiledMaps: n_maps must be at least 1, got {n_maps}")
         if tile_cells < 2 or tile_cells & (tile_cells - 1):
@@ -435,6 +470,8 @@ class TiledMaps:
             raise ValueError(f"TiledMaps: miss_margin_cells must be >= 0, got {miss_margin_cells}")
         self.min_hit_ratio = min_hit_ratio
         self.miss_margin_cells = int(miss_margin_cells)
+        self.per_scan = bool(per_scan)
+        self._writes = 0  # writes so far: the stamp of the next (per_scan)
         self._ratio = 0.0 if min_hit_ratio is None else float(min_hit_ratio)
         self.n = int(n_maps)
         self.resolution_m = float(resolution_m)
@@ -455,6 +492,7 @@ class TiledMaps:
         self.field: F32 = np.empty((cap, t, t), dtype=np.float32)
         self.hits: U16 = np.empty((cap, t, t), dtype=np.uint16)
         self.misses: U16 = np.empty((cap, t, t), dtype=np.uint16)
+        self.stamp: I32 = np.empty((cap, t, t), dtype=np.int32)  # the last write that counted the cell (per_scan)
         self.refcount: I32 = np.zeros(cap, dtype=np.int32)
         self.free: I32 = np.zeros(cap, dtype=np.int32)
         self._state = np.zeros(2, dtype=np.int64)  # [n_free, high]
@@ -507,7 +545,7 @@ class TiledMaps:
             return
         new_cap = max(2 * cap, high + extra + 64)
         t = self.tile_cells
-        for name, dtype in (("field", np.float32), ("hits", np.uint16), ("misses", np.uint16)):
+        for name, dtype in (("field", np.float32), ("hits", np.uint16), ("misses", np.uint16), ("stamp", np.int32)):
             arr = np.empty((new_cap, t, t), dtype=dtype)
             arr[:high] = getattr(self, name)[:high]
             setattr(self, name, arr)
@@ -559,11 +597,13 @@ class TiledMaps:
         hi = (cells.max(axis=1) + self._splat_cells) >> self.shift
         self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
         v = len(ends)
-        _write(self.tables, self.field, self.hits, self.misses, self.refcount, self.free, self._state,
+        _write(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, self.free, self._state,
                np.float32(self.floor), self.shift, own, np.ascontiguousarray(cells[:, 0, :]),
                np.ascontiguousarray(cells[:, 1 : 1 + v, 0]), np.ascontiguousarray(cells[:, 1 : 1 + v, 1]),
                np.ascontiguousarray(cells[:, 1 + v :, 0]), np.ascontiguousarray(cells[:, 1 + v :, 1]),
-               self._sp_dr, self._sp_dc, self._sp_val, self._ratio, self.miss_margin_cells)  # fmt: skip
+               self._sp_dr, self._sp_dc, self._sp_val, self._ratio, self.miss_margin_cells,
+               np.int32(self._writes if self.per_scan else -1))  # fmt: skip
+        self._writes += 1
 
     # -- resample -------------------------------------------------------------------------------------
 
@@ -667,7 +707,7 @@ class TiledMaps:
         n_free, high = int(self._state[0]), int(self._state[1])
         rc = self.refcount[:high]
         t = self.tile_cells
-        tile_bytes = t * t * (4 + 2 + 2)
+        tile_bytes = t * t * (4 + 2 + 2 + 4)
         live = int(np.count_nonzero(rc > 0))
         table_bytes = int(self.tables.nbytes)
         return TileStats(
