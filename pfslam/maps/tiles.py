@@ -6,7 +6,7 @@ tiles of ``T × T`` cells (``T`` a power of two) in one pool, and each particle 
 ids::
 
     tables : (N, TR, TC) int32     tile id of tile row tr, tile column tc of particle i; -1 = unknown
-    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32)
+    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32), stamp (int32)
     refcount : (P,) int32          how many table entries hold each tile (0 = free, recycled)
 
 Cell ``(row, col)`` of the table grid (:attr:`TiledMaps.grid`, a :class:`~pfslam.grid.GridSpec`: the
@@ -22,14 +22,15 @@ Layers of a tile (what the RBPF's matcher and its output need):
 
 * ``hits`` — end points that fell in the cell (as :class:`pfslam.frontend.hitmiss.HitCounts`);
 * ``misses`` — beams that crossed the cell (Bresenham between cell indices, the end cell excluded,
-  as :func:`pfslam.frontend.hitmiss.trace_misses`; every beam counts, so a cell crossed by two beams of one scan
-  counts two misses);
+  as :func:`pfslam.frontend.hitmiss.trace_misses`). Per beam (the default), a cell crossed by two
+  beams of one scan counts two misses; with ``per_scan`` a write (one scan) counts a cell at most one
+  hit or one miss, and no miss where it hit (as :class:`pfslam.frontend.hitmiss.HitMissCounts`),
+  remembered in a fourth layer, ``stamp`` (int32: the last write that counted the cell);
 * ``field`` — the likelihood field of the occupied cells: ``−½ (min(d, d_max) / σ)²``, ``d`` the exact
   Euclidean distance between cell centres to the nearest occupied cell. A cell is occupied once hit,
   and, with ``min_hit_ratio`` set, while ``hits ≥ min_hit_ratio · (hits + misses)``: a person walking
   by is hit a few times, then seen through by the beams that reach the wall behind, and leaves the
-  field (as :meth:`pfslam.frontend.hitmiss.HitMissCounts.occupied`, with counts per end point and per
-  beam instead of per scan). The field is kept up to date by the write: when a cell becomes occupied,
+  field (as :meth:`pfslam.frontend.hitmiss.HitMissCounts.occupied`; per scan with ``per_scan``). The field is kept up to date by the write: when a cell becomes occupied,
   the disc of radius ``d_max`` around it takes the maximum of its value and the new point's
   (:func:`splat_offsets`); when a cell stops being occupied, the cells of its disc whose value it set
   take their nearest occupied cell's (the disc's offsets are sorted nearest first, so the search stops
