@@ -77,7 +77,11 @@ BENCHMARK = SCANMATCH.with_({
 # the Rao-Blackwellized filter (issue 10, first round): 30 particles, each matched against its own map
 # (copy-on-write tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of
 # wall), selective resampling below N/2; not the default yet: Intel breaks on one seed in three
-# (0.56-0.59 m: a loop that does not close) and FR079 stays at 0.070 m (the benchmark profile: 0.061)
+# (0.56-0.59 m: a loop that does not close) and FR079 stays at 0.070 m (the benchmark profile: 0.061).
+# Its window, search share, outlier rate, σ, correlation length and resampling threshold were chosen on
+# these logs; at x0.5 / x2 each (sweeps/rbpf_sensitivity.toml, first 1200 scans of each log, seed 0 only,
+# so Intel's loops are not in it) none more than doubled an error (largest: search_share x2 on MIT CSAIL,
+# x1.10): sweeps/results/rbpf_sensitivity/README.md
 RBPF = SlamConfig(
     particles=30,
     scan=ScanConfig(max_hit_range_m=15.0),

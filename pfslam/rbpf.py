@@ -224,7 +224,9 @@ class RbpfConfig:
         Off by default: at 0.3 (the one-particle ``benchmark`` profile's value, per scan there, per
         beam here; measured with the window's plain Gaussian prior) FR079 seed 0 gained (0.071 →
         0.058 m) but Intel seed 1 broke (1.5 m; 1.9 m with the miss margin), its short relations
-        too (0.075 m): per beam, walls lose more than people. Not measured with the heavy tails.
+        too (0.075 m): per beam, walls lose more than people. Per scan (``count_per_scan``, with the
+        heavy tails), seed 0 only: Intel 0.0433 m (the default: 0.563, its loop left open), FR079
+        0.064 (0.0706), MIT CSAIL 0.0353 (0.0345): better on two logs, worse on one, one seed; off.
     count_per_scan : bool
         The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
         (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);
