@@ -116,7 +116,9 @@ class ProposalConfig:
         on its own map, weighted by the sensor model there (GMapping). ``"gaussian"``: start from the
         noiseless prediction, climb, then draw from the Gaussian fitted to likelihood × motion prior
         on a 3 × 3 × 3 grid of poses around the optimum (steps ``gaussian_xy_m``, ``gaussian_yaw_rad``),
-        weighted by its normaliser ``η`` (Grisetti 2007, eqs. 9–12).
+        weighted by its normaliser ``η`` (Grisetti 2007, eqs. 9–12). Measured on MIT CSAIL (30
+        particles, seed 0): 0.0439 m against 0.0345 m with ``"optimum"``, resampling at 746 of 1605
+        updates (median ``N_eff`` 15.7): the draw around the optimum costs accuracy here.
     noise_xy_m, noise_yaw_rad : float
         Constant part of the motion noise standard deviation per update (body frame).
     noise_per_motion : float
@@ -222,7 +224,13 @@ class RbpfConfig:
         Off by default: at 0.3 (the one-particle ``benchmark`` profile's value, per scan there, per
         beam here; measured with the window's plain Gaussian prior) FR079 seed 0 gained (0.071 →
         0.058 m) but Intel seed 1 broke (1.5 m; 1.9 m with the miss margin), its short relations
-        too (0.075 m): per beam, walls lose more than people. Not measured with the heavy tails.
+        too (0.075 m): per beam, walls lose more than people. Per scan (``count_per_scan``, with the
+        heavy tails), seed 0 only: Intel 0.0433 m (the default: 0.563, its loop left open), FR079
+        0.064 (0.0706), MIT CSAIL 0.0353 (0.0345): better on two logs, worse on one, one seed; off.
+    count_per_scan : bool
+        The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
+        (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);
+        ``False``: per end point and per beam.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -239,6 +247,7 @@ class RbpfConfig:
     ground_height_m: float = 0.1
     trace_misses: bool = False
     min_hit_ratio: float | None = None
+    count_per_scan: bool = True
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -390,7 +399,8 @@ class Rbpf:
         self.maps = TiledMaps(n, config.resolution_m, config.tile_cells, s.sigma_m, s.max_dist_m,
                               half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m,
                               min_hit_ratio=config.min_hit_ratio,
-                              miss_margin_cells=int(math.ceil(s.sigma_m / config.resolution_m - 1e-9)))
+                              miss_margin_cells=int(math.ceil(s.sigma_m / config.resolution_m - 1e-9)),
+                              per_scan=config.count_per_scan)
         self.poses: F64 = np.zeros((n, 3))  # at the last update
         self.log_w: F64 = np.full(n, -math.log(n))
         self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame
