@@ -58,6 +58,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -72,6 +73,9 @@ from .resample import RESAMPLERS
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
+
+#: :meth:`Rbpf.update` samples the live tiles every this many updates (for the peak memory).
+STATS_EVERY = 50
 
 
 @dataclass(frozen=True)
@@ -403,7 +407,9 @@ class Rbpf:
         self._hist_parent: list[I64] = []
         self.neff: list[float] = []
         self.resampled: list[bool] = []
-        self.timings: dict[str, float] = dict(match_s=0.0, weight_s=0.0, write_s=0.0, resample_s=0.0)
+        self.timings: dict[str, float] = dict(window_s=0.0, climb_s=0.0, weight_s=0.0, write_s=0.0, resample_s=0.0,
+                                              update_s=0.0)
+        self.peak_tiles_live = 0  # the most live tiles seen (sampled every ``STATS_EVERY`` updates)
 
     @property
     def n_updates(self) -> int:
@@ -472,7 +478,7 @@ class Rbpf:
         if not (dist >= cfg.update_travel_m or turn >= cfg.update_turn_rad) or len(pts) == 0:
             return RbpfStep(False, self.pose())
         t0 = time.perf_counter()
-        new, lw = self._propose(pts, dist, turn)
+        new, lw = self._propose(pts, dist, turn)  # times its window, climb and weights itself
         t1 = time.perf_counter()
         self.log_w = normalise_log_weights(self.log_w + lw)
         w = weights_from_log(self.log_w)
@@ -498,11 +504,43 @@ class Rbpf:
         self._record(new, parent, neff, resampled)
         t4 = time.perf_counter()
         tm = self.timings
-        tm["match_s"] += t1 - t0
         tm["weight_s"] += t2 - t1
         tm["write_s"] += t3 - t2
         tm["resample_s"] += t4 - t3
+        tm["update_s"] += t4 - t0
+        if len(self.neff) % STATS_EVERY == 0:
+            self.peak_tiles_live = max(self.peak_tiles_live, self.maps.stats().tiles_live)
         return RbpfStep(True, self.pose(), neff, resampled)
+
+    def summary(self) -> dict[str, Any]:
+        """What the filter did so far, JSON-ready: ``N_eff``, resampling, tiles and where the time went.
+
+        Keys: ``particles``, ``updates`` (after the first scan's), ``resamples``, ``neff`` (``mean``,
+        ``median``, ``min``, ``max``, ``p10``, ``below_threshold``: the fraction of updates with ``N_eff``
+        under the resampling threshold), ``tiles`` (:class:`~pfslam.maps.tiles.TileStats` at the end, plus
+        ``peak_tiles_live``, ``peak_bytes_per_particle``: the live tiles at their most, and ``pool_bytes``:
+        the pool's slots ever used, what stays resident), ``timings`` (seconds per phase: ``window_s``
+        the exhaustive window, ``climb_s`` the hill climbs, ``weight_s`` the weights (the sensor model at
+        each optimum, or the Gaussian proposal's grid) and ``N_eff``, ``write_s`` the map writes (ray
+        tracing, the field's discs and the copy-on-write detaches), ``resample_s`` the resampler, the
+        tables' copy and the reference recount; ``update_s`` all of the updates, ``other_s`` what the
+        phases leave of it: the prediction, the points' decorrelation, the history).
+        """
+        cfg = self.config
+        ne = np.asarray(self.neff, dtype=np.float64)
+        st = self.maps.stats()
+        peak = max(self.peak_tiles_live, st.tiles_live)
+        neff: dict[str, float | None] = {k: None for k in ("mean", "median", "min", "max", "p10", "below_threshold")}
+        if len(ne):
+            neff = dict(mean=float(ne.mean()), median=float(np.median(ne)), min=float(ne.min()), max=float(ne.max()),
+                        p10=float(np.percentile(ne, 10)),
+                        below_threshold=float(np.mean(ne < cfg.resample_threshold * cfg.particles)))
+        tiles: dict[str, float | int] = dict(vars(st))
+        tiles.update(peak_tiles_live=peak, peak_bytes_per_particle=(peak * st.tile_bytes + st.table_bytes) / cfg.particles,
+                     pool_bytes=st.tiles_high * st.tile_bytes)
+        return dict(particles=cfg.particles, updates=len(ne), resamples=int(np.sum(self.resampled)), neff=neff,
+                    tiles=tiles, timings=dict(self.timings, other_s=self.timings["update_s"] - sum(
+                        v for k, v in self.timings.items() if k != "update_s")))
 
     def _record(self, poses: F64, parent: I64, neff: float | None, resampled: bool) -> None:
         self._hist_pose.append(poses)
@@ -522,6 +560,7 @@ class Rbpf:
         start = pred
         if pc.mode == "optimum" and n > 1:
             start = se2_compose(pred, self.rng.normal(0.0, 1.0, size=(n, 3)) * sig)
+        tm, t0 = self.timings, time.perf_counter()
         if self._offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
             cand = start[b] + self._offsets
@@ -532,12 +571,18 @@ class Rbpf:
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
             start[take] += self._offsets[int(np.argmax(s))]
+        t1 = time.perf_counter()
         opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
                                  pc.climb_max_iters)
+        t2 = time.perf_counter()
+        tm["window_s"] += t1 - t0
+        tm["climb_s"] += t2 - t1
         if pc.mode == "optimum":
             lw: F64 = self.maps.score(opt, weight_pts)
-            return opt, lw
-        return self._sample_gaussian(opt, pred, sig, weight_pts)
+        else:
+            opt, lw = self._sample_gaussian(opt, pred, sig, weight_pts)
+        tm["weight_s"] += time.perf_counter() - t2
+        return opt, lw
 
     def _sample_gaussian(self, opt: F64, pred: F64, sig: F64, weight_pts: F64) -> tuple[F64, F64]:
         """Grisetti 2007 eqs. 9–12 on a 3 × 3 × 3 grid around each optimum: ``(drawn poses, log η)``."""
@@ -585,7 +630,8 @@ class RbpfResult:
     neff : (U,) ndarray of float64
     resampled : (U,) ndarray of bool
     timings : dict
-        Seconds: ``wall_s``, ``scan_s`` (classification), ``match_s``, ``weight_s``, ``write_s``, ``resample_s``.
+        Seconds: ``wall_s``, ``scan_s`` (classification), and the phases of :meth:`Rbpf.summary`
+        (``window_s``, ``climb_s``, ``weight_s``, ``write_s``, ``resample_s``).
     stats : TileStats
         At the end.
     max_tiles_live : int

@@ -131,7 +131,8 @@ def write_report(
     ``metrics.json`` holds ``log``, ``scans``, ``particles``, ``profile``, ``config``, ``wall_s``,
     ``duration_s`` (of the log), ``realtime_factor`` (log duration / wall time), ``scans_per_s``,
     ``updates``, ``resampled``, ``skipped_updates``, ``timings``, ``log_info`` (the reader's repairs and
-    skips); with ground truth ``ate_rmse_m``,
+    skips); with the RBPF ``rbpf`` (:meth:`pfslam.rbpf.Rbpf.summary`: ``N_eff`` statistics, resamples,
+    tile statistics with the memory per particle, tiles shared and copied, and seconds per phase); with ground truth ``ate_rmse_m``,
     ``ate_rmse_aligned_m``, ``final_pose_error_m``, ``final_yaw_error_deg``, ``map_precision``,
     ``map_recall``, ``map_f1``, ``rpe_<d>m_trans_rmse_m`` / ``rpe_<d>m_rot_rmse_deg`` and the
     dead-reckoning ``dr_ate_rmse_m``, ``dr_ate_rmse_aligned_m``, ``dr_final_pose_error_m``; with
@@ -199,6 +200,7 @@ def _write_report(
         "skipped_updates": int(getattr(result, "skipped_updates", 0)),
         "timings": {k: float(v) for k, v in result.timings.items()},
         "config": result.config.to_dict(),  # the whole configuration the run was made with
+        **({} if getattr(result, "rbpf", None) is None else {"rbpf": _plain(result.rbpf)}),
         "log_info": _plain(dict(log.info)),  # what the reader repaired or skipped, with counts
     }
 

@@ -355,6 +355,9 @@ class SlamResult:
         The pose graph (``pose_graph.enabled``), else ``None``.
     odom_time_offset_s : float
         The odometry time offset used (``time_offset``; 0 when off).
+    rbpf : dict or None
+        With ``rbpf.enabled``: :meth:`pfslam.rbpf.Rbpf.summary` at the end (``N_eff``, resampling,
+        tiles, seconds per phase); else ``None``.
     """
 
     pose: F64
@@ -373,6 +376,7 @@ class SlamResult:
     config: SlamConfig = field(default_factory=SlamConfig)
     graph: GraphRecord | None = None
     odom_time_offset_s: float = 0.0
+    rbpf: dict[str, Any] | None = None
 
     @property
     def occupied(self) -> NDArray[np.bool_]:
@@ -489,5 +493,6 @@ def run(
     return SlamResult(
         stamps_s=np.asarray(log.stamps_s, dtype=np.float64).copy(), logodds=grid_map.logodds, grid=grid_map.spec,
         timings=timings, snapshots=snapshots, config=cfg, graph=None if slam.graph is None else slam.graph.record(),
-        odom_time_offset_s=offset_s, **_collect(steps, pose),  # type: ignore[arg-type]
+        odom_time_offset_s=offset_s, rbpf=None if slam.rbpf is None else slam.rbpf.summary(),
+        **_collect(steps, pose),  # type: ignore[arg-type]
     )  # fmt: skip

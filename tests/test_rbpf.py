@@ -157,3 +157,17 @@ def test_the_window_takes_the_posterior_mode_not_the_likelihood_mode() -> None:
     # a near-certain outlier rate flattens the prior: the likelihood's jump
     pc = ProposalConfig(search_xy_m=0.5, search_yaw_rad=0.0, climb_max_iters=0, odometry_outlier_rate=0.999999)
     assert abs(second_pose(RbpfConfig(particles=1, proposal=pc)) + 0.25) < 0.06
+
+
+def test_tiles_count_their_copies_and_fresh_allocations() -> None:
+    from pfslam.maps import TiledMaps
+
+    maps = TiledMaps(2, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=1.0)
+    pt = [[0.35, 0.35]]
+    maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)  # one fresh tile each
+    st = maps.stats()
+    assert (st.tiles_fresh, st.tiles_copied) == (2, 0)
+    maps.resample(np.array([1, 1]))  # both hold map 1's tile
+    maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)  # map 0 detaches a copy, map 1 then writes in place
+    st = maps.stats()
+    assert (st.tiles_fresh, st.tiles_copied, st.tiles_live, st.tiles_shared) == (2, 1, 2, 0)

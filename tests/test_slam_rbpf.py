@@ -54,3 +54,41 @@ def test_online_the_map_is_the_heaviest_particles(room) -> None:
 def test_what_the_rbpf_reads_from_the_other_sections_is_checked(change, word) -> None:
     with pytest.raises(ValueError, match=word):
         PROFILES["rbpf"].with_(change)
+
+
+def test_the_report_of_an_rbpf_run_has_neff_tiles_and_phases(room, tmp_path) -> None:
+    import json
+
+    from pfslam.runner import write_report
+
+    log, _ = room
+    cfg = PROFILES["rbpf"].with_({"time_offset.offset_s": None}, particles=10)
+    res = run(log, cfg)
+    m = write_report(res, log, tmp_path, profile="rbpf")
+    assert (tmp_path / "neff.png").stat().st_size > 0
+    rb = json.loads((tmp_path / "metrics.json").read_text())["rbpf"]
+    assert rb == json.loads(json.dumps(m["rbpf"]))
+    assert rb["updates"] == len(res.neff) == m["updates"] and rb["resamples"] == int(res.resampled.sum()) == m["resampled"]
+    assert rb["resamples"] > 0  # else the copies below prove nothing
+    ne = rb["neff"]
+    assert ne["median"] == pytest.approx(float(np.median(res.neff))) and 1.0 <= ne["min"] <= ne["p10"] <= ne["median"] <= 10.0
+    assert ne["below_threshold"] == pytest.approx(float(np.mean(res.neff < 5.0)))
+    assert ne["below_threshold"] * rb["updates"] >= rb["resamples"]  # every resampling had N_eff < N/2
+    t = rb["tiles"]
+    assert 0 < t["tiles_shared"] <= t["tiles_live"] <= t["peak_tiles_live"] <= t["tiles_high"]
+    assert t["tiles_copied"] > 0 and t["tiles_fresh"] >= t["tiles_high"] - t["tiles_copied"]  # each used slot came from one
+    assert t["bytes_per_particle"] == pytest.approx((t["tiles_live"] * t["tile_bytes"] + t["table_bytes"]) / 10)
+    assert t["bytes_per_particle"] <= t["peak_bytes_per_particle"]
+    tm = rb["timings"]
+    phases = ("window_s", "climb_s", "weight_s", "write_s", "resample_s")
+    assert all(tm[k] > 0 for k in phases) and tm["other_s"] >= 0
+    assert sum(tm[k] for k in phases) + tm["other_s"] == pytest.approx(tm["update_s"])
+    assert tm["update_s"] <= res.timings["update_s"] <= res.timings["wall_s"]
+
+
+def test_a_run_without_the_rbpf_has_no_rbpf_section(room, tmp_path) -> None:
+    from pfslam.runner import write_report
+
+    log, _ = room
+    res = run(log.slice(0, 20), PROFILES["scanmatch"])
+    assert res.rbpf is None and "rbpf" not in write_report(res, log.slice(0, 20), tmp_path)

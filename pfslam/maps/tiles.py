@@ -88,7 +88,7 @@ def splat_offsets(resolution_m: float, sigma_m: float, max_dist_m: float) -> tup
 
 @numba.njit(cache=True)
 def _alloc(refcount, free, state):  # pragma: no cover - compiled
-    # state = [n_free, high]: pop a recycled tile, else take the next never-used slot
+    # state = [n_free, high, copies, fresh]: pop a recycled tile, else take the next never-used slot
     if state[0] > 0:
         state[0] -= 1
         t = free[state[0]]
@@ -104,12 +104,14 @@ def _writable(tables, i, tr, tc, field, hits, misses, refcount, free, state, flo
     t = tables[i, tr, tc]
     if t < 0:
         t = _alloc(refcount, free, state)
+        state[3] += 1  # a fresh (unknown) tile
         field[t, :, :] = floor
         hits[t, :, :] = 0
         misses[t, :, :] = 0
         tables[i, tr, tc] = t
     elif refcount[t] > 1:  # shared: detach a private copy
         n = _alloc(refcount, free, state)
+        state[2] += 1  # a copy-on-write detach
         field[n, :, :] = field[t, :, :]
         hits[n, :, :] = hits[t, :, :]
         misses[n, :, :] = misses[t, :, :]
@@ -371,6 +373,10 @@ class TileStats:
         ``(tiles_live · tile_bytes + table_bytes) / N``.
     entries_per_particle : float
         Known tiles per particle (table entries other than -1), on average.
+    tiles_copied : int
+        Copy-on-write detaches so far (a write to a shared tile copies it: ``tile_bytes`` each).
+    tiles_fresh : int
+        Tiles allocated unknown so far (a write to where the map had no tile).
     """
 
     tiles_live: int
@@ -381,6 +387,8 @@ class TileStats:
     table_bytes: int
     bytes_per_particle: float
     entries_per_particle: float
+    tiles_copied: int = 0
+    tiles_fresh: int = 0
 
 
 class TiledMaps:
@@ -457,7 +465,7 @@ class TiledMaps:
         self.misses: U16 = np.empty((cap, t, t), dtype=np.uint16)
         self.refcount: I32 = np.zeros(cap, dtype=np.int32)
         self.free: I32 = np.zeros(cap, dtype=np.int32)
-        self._state = np.zeros(2, dtype=np.int64)  # [n_free, high]
+        self._state = np.zeros(4, dtype=np.int64)  # [n_free, high, tiles copied, tiles allocated fresh]
 
     # -- placement ------------------------------------------------------------------------------------
 
@@ -675,4 +683,5 @@ class TiledMaps:
             tile_bytes=tile_bytes, table_bytes=table_bytes,
             bytes_per_particle=(live * tile_bytes + table_bytes) / self.n,
             entries_per_particle=float(np.count_nonzero(self.tables >= 0)) / self.n,
+            tiles_copied=int(self._state[2]), tiles_fresh=int(self._state[3]),
         )  # fmt: skip
