@@ -88,7 +88,15 @@ RBPF = SlamConfig(
     rbpf=RbpfSection(enabled=True),
 )
 
-PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF}
+# the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know. The lidar,
+# tilted down, meets the floor ~12 m ahead, so along a corridor every scan reaches a little past what the
+# map has seen, and end points there read the field's floor: moved back onto the known wall they scored
+# better, every update slid back 5-10 cm and data_4 came out 17 m off (dead reckoning 6.9 m). End points
+# where no beam has been are left out (rbpf.sensor.skip_unknown), which needs the misses traced.
+RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True})
+
+PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
+                                   "rbpf-thor": RBPF_THOR}
 """The named configurations (see the module docstring)."""
 
 SUMMARIES: dict[str, str] = {
@@ -97,6 +105,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (experimental, not yet a default)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: end points where the map knows nothing left out (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 

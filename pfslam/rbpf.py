@@ -96,6 +96,14 @@ class SensorModelConfig:
     match_spacing_m : float
         The matcher uses one end point per box of this side (0: every end point, the default: on MIT
         CSAIL with one particle, 0.1 m boxes gave 0.25 m against 0.034 m for every point).
+    skip_unknown : bool
+        Leave out of the window, the climb and the weights the end points that fall, at the heaviest
+        particle's prediction, where its map knows nothing (no beam hit or crossed the cell or its
+        neighbours; needs ``RbpfConfig.trace_misses``). Where the map ends, the field reads the floor, so
+        a scan that reaches past what earlier scans saw scores better moved back onto the known part: along
+        a corridor whose end is out of sight (THOR's tilted lidar meets the floor at ~12 m) every update
+        slid back by 5–10 cm and data_4 came out 17 m off. An end point in unexplored space is evidence of
+        nothing about the pose, so it is left out, the same points for every pose compared.
     """
 
     sigma_m: float = 0.05
@@ -103,6 +111,7 @@ class SensorModelConfig:
     max_range_m: float = 15.0
     correlation_m: float = 0.3
     match_spacing_m: float = 0.0
+    skip_unknown: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
@@ -259,6 +268,8 @@ class RbpfConfig:
             raise ValueError(f"RbpfConfig.min_hit_ratio must be in (0, 1] or None, got {self.min_hit_ratio}")
         if self.tile_cells < 2 or self.tile_cells & (self.tile_cells - 1):
             raise ValueError(f"RbpfConfig.tile_cells must be a power of two >= 2, got {self.tile_cells}")
+        if self.sensor.skip_unknown and not self.trace_misses:
+            raise ValueError("RbpfConfig: sensor.skip_unknown needs trace_misses (what the map knows is where beams went)")
 
 
 def decorrelated_points(points_body_m: ArrayLike, spacing_m: float) -> F64:
@@ -554,6 +565,8 @@ class Rbpf:
         pc, sc = self.config.proposal, self.config.sensor
         n = self.config.particles
         pred = se2_compose(self.poses, self.moved)
+        if sc.skip_unknown:
+            pts = pts[self.maps.known(pred[self.best], pts, self.best)]
         sig = np.array([pc.noise_xy_m, pc.noise_xy_m, pc.noise_yaw_rad]) + pc.noise_per_motion * np.array([dist, dist, turn])
         match_pts = decorrelated_points(pts, sc.match_spacing_m)
         weight_pts = decorrelated_points(pts, sc.correlation_m)

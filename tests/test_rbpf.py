@@ -171,3 +171,17 @@ def test_tiles_count_their_copies_and_fresh_allocations() -> None:
     maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)  # map 0 detaches a copy, map 1 then writes in place
     st = maps.stats()
     assert (st.tiles_fresh, st.tiles_copied, st.tiles_live, st.tiles_shared) == (2, 1, 2, 0)
+
+
+def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -> None:
+    from pfslam.maps import TiledMaps
+
+    maps = TiledMaps(1, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0)
+    maps.write(np.zeros((1, 3)), [0.0, 0.0], [[1.05, 0.05]], [[1.05, 0.05]])  # one beam along +x, hit at 1.05 m
+    # on the beam, next to its hit, one cell off the beam (the 3 x 3 margin), two cells off, behind the robot
+    pts = [[0.55, 0.05], [1.15, 0.05], [0.55, 0.15], [0.55, 0.35], [-0.55, 0.05]]
+    assert maps.known([0.0, 0.0, 0.0], pts, 0).tolist() == [True, True, True, False, False]
+    assert maps.known([0.0, 0.0, np.pi], pts, 0).tolist() == [False, False, False, False, True]  # turned round
+    with pytest.raises(ValueError, match="trace_misses"):
+        RbpfConfig(sensor=SensorModelConfig(skip_unknown=True))
+    RbpfConfig(trace_misses=True, sensor=SensorModelConfig(skip_unknown=True))

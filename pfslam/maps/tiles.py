@@ -348,6 +348,28 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
         ll[i] = best
 
 
+@numba.njit(cache=True)
+def _known_points(x, y, yaw, bx, by, tables, i, hits, misses, x0, y0, inv, shift, out):  # pragma: no cover
+    # whether each end point at (x, y, yaw) falls within one cell of a cell of map i that a beam reached
+    mask = (1 << shift) - 1
+    rows = tables.shape[1] << shift
+    cols = tables.shape[2] << shift
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    for j in range(bx.shape[0]):
+        ci = int(math.floor((x + (c * bx[j] - s * by[j]) - x0) * inv))
+        ri = int(math.floor((y + (s * bx[j] + c * by[j]) - y0) * inv))
+        found = False
+        for r in range(ri - 1, ri + 2):
+            for cc in range(ci - 1, ci + 2):
+                if found or r < 0 or cc < 0 or r >= rows or cc >= cols:
+                    continue
+                t = tables[i, r >> shift, cc >> shift]
+                if t >= 0 and (hits[t, r & mask, cc & mask] > 0 or misses[t, r & mask, cc & mask] > 0):
+                    found = True
+        out[j] = found
+
+
 # --- the object --------------------------------------------------------------------------------------
 
 
@@ -625,6 +647,30 @@ class TiledMaps:
         out = np.empty(len(p), dtype=np.float64)
         _score_particles(p, np.ascontiguousarray(own), bx, by, self.tables, self.field, self.x0_m, self.y0_m,
                          1.0 / self.resolution_m, self.floor, self.shift, out)
+        return out
+
+    def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> NDArray[np.bool_]:
+        """Which end points, at ``pose`` on map ``i``, fall within one cell (3 × 3) of a cell that was hit
+        or crossed by a beam: the rest lie where the map knows nothing (it counts misses only where the
+        writes trace them).
+
+        Parameters
+        ----------
+        pose : (3,) array_like of float
+        points_body_m : (H, 2) array_like of float
+        i : int
+
+        Returns
+        -------
+        (H,) ndarray of bool
+        """
+        p = np.asarray(pose, dtype=np.float64).reshape(3)
+        if not 0 <= i < self.n:
+            raise ValueError(f"TiledMaps.known: map {i} not in [0, {self.n})")
+        bx, by = self._points(points_body_m)
+        out = np.zeros(len(bx), dtype=np.bool_)
+        _known_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
+                      self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.shift, out)
         return out
 
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
