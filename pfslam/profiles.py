@@ -92,7 +92,10 @@ RBPF = SlamConfig(
 # tilted down, meets the floor ~12 m ahead, so along a corridor every scan reaches a little past what the
 # map has seen, and end points there read the field's floor: moved back onto the known wall they scored
 # better, every update slid back 5-10 cm and data_4 came out 17 m off (dead reckoning 6.9 m). End points
-# where no beam has been are left out (rbpf.sensor.skip_unknown), which needs the misses traced.
+# where no beam has been are left out (rbpf.sensor.skip_unknown), which needs the misses traced. Not
+# enough: on data_4's first 5000 scans 1.36 -> 0.39 m final error, but whole, seeds 0-2, still 16.9 /
+# 14.1 / 18.4 m (heading within 1 deg throughout; the position stops advancing in the long corridors
+# after t = 325 s). Experimental, not a default.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True})
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
