@@ -89,7 +89,7 @@ def splat_offsets(resolution_m: float, sigma_m: float, max_dist_m: float) -> tup
 
 @numba.njit(cache=True)
 def _alloc(refcount, free, state):  # pragma: no cover - compiled
-    # state = [n_free, high]: pop a recycled tile, else take the next never-used slot
+    # state = [n_free, high, copies, fresh]: pop a recycled tile, else take the next never-used slot
     if state[0] > 0:
         state[0] -= 1
         t = free[state[0]]
@@ -105,6 +105,7 @@ def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, sta
     t = tables[i, tr, tc]
     if t < 0:
         t = _alloc(refcount, free, state)
+        state[3] += 1  # a fresh (unknown) tile
         field[t, :, :] = floor
         hits[t, :, :] = 0
         misses[t, :, :] = 0
@@ -112,6 +113,7 @@ def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, sta
         tables[i, tr, tc] = t
     elif refcount[t] > 1:  # shared: detach a private copy
         n = _alloc(refcount, free, state)
+        state[2] += 1  # a copy-on-write detach
         field[n, :, :] = field[t, :, :]
         hits[n, :, :] = hits[t, :, :]
         misses[n, :, :] = misses[t, :, :]
@@ -376,6 +378,28 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
         ll[i] = best
 
 
+@numba.njit(cache=True)
+def _known_points(x, y, yaw, bx, by, tables, i, hits, misses, x0, y0, inv, shift, out):  # pragma: no cover
+    # whether each end point at (x, y, yaw) falls within one cell of a cell of map i that a beam reached
+    mask = (1 << shift) - 1
+    rows = tables.shape[1] << shift
+    cols = tables.shape[2] << shift
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    for j in range(bx.shape[0]):
+        ci = int(math.floor((x + (c * bx[j] - s * by[j]) - x0) * inv))
+        ri = int(math.floor((y + (s * bx[j] + c * by[j]) - y0) * inv))
+        found = False
+        for r in range(ri - 1, ri + 2):
+            for cc in range(ci - 1, ci + 2):
+                if found or r < 0 or cc < 0 or r >= rows or cc >= cols:
+                    continue
+                t = tables[i, r >> shift, cc >> shift]
+                if t >= 0 and (hits[t, r & mask, cc & mask] > 0 or misses[t, r & mask, cc & mask] > 0):
+                    found = True
+        out[j] = found
+
+
 # --- the object --------------------------------------------------------------------------------------
 
 
@@ -401,6 +425,10 @@ class TileStats:
         ``(tiles_live · tile_bytes + table_bytes) / N``.
     entries_per_particle : float
         Known tiles per particle (table entries other than -1), on average.
+    tiles_copied : int
+        Copy-on-write detaches so far (a write to a shared tile copies it: ``tile_bytes`` each).
+    tiles_fresh : int
+        Tiles allocated unknown so far (a write to where the map had no tile).
     """
 
     tiles_live: int
@@ -411,6 +439,8 @@ class TileStats:
     table_bytes: int
     bytes_per_particle: float
     entries_per_particle: float
+    tiles_copied: int = 0
+    tiles_fresh: int = 0
 
 
 class TiledMaps:
@@ -496,7 +526,7 @@ class TiledMaps:
         self.stamp: I32 = np.empty((cap, t, t), dtype=np.int32)  # the last write that counted the cell (per_scan)
         self.refcount: I32 = np.zeros(cap, dtype=np.int32)
         self.free: I32 = np.zeros(cap, dtype=np.int32)
-        self._state = np.zeros(2, dtype=np.int64)  # [n_free, high]
+        self._state = np.zeros(4, dtype=np.int64)  # [n_free, high, tiles copied, tiles allocated fresh]
 
     # -- placement ------------------------------------------------------------------------------------
 
@@ -660,6 +690,30 @@ class TiledMaps:
                          1.0 / self.resolution_m, self.floor, self.shift, out)
         return out
 
+    def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> NDArray[np.bool_]:
+        """Which end points, at ``pose`` on map ``i``, fall within one cell (3 × 3) of a cell that was hit
+        or crossed by a beam: the rest lie where the map knows nothing (it counts misses only where the
+        writes trace them).
+
+        Parameters
+        ----------
+        pose : (3,) array_like of float
+        points_body_m : (H, 2) array_like of float
+        i : int
+
+        Returns
+        -------
+        (H,) ndarray of bool
+        """
+        p = np.asarray(pose, dtype=np.float64).reshape(3)
+        if not 0 <= i < self.n:
+            raise ValueError(f"TiledMaps.known: map {i} not in [0, {self.n})")
+        bx, by = self._points(points_body_m)
+        out = np.zeros(len(bx), dtype=np.bool_)
+        _known_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
+                      self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.shift, out)
+        return out
+
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
               n_halvings: int = 4, max_iters: int = 40) -> tuple[F64, F64]:
         """GMapping's hill climb of every pose ``(N, 3)`` on its own map (as :func:`pfslam.frontend.scanmatch.refine_poses`).
@@ -716,4 +770,5 @@ class TiledMaps:
             tile_bytes=tile_bytes, table_bytes=table_bytes,
             bytes_per_particle=(live * tile_bytes + table_bytes) / self.n,
             entries_per_particle=float(np.count_nonzero(self.tables >= 0)) / self.n,
+            tiles_copied=int(self._state[2]), tiles_fresh=int(self._state[3]),
         )  # fmt: skip
