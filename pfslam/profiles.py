@@ -157,6 +157,11 @@ REASONS: dict[str, dict[str, str]] = {
         "rbpf.enabled": "every particle keeps and matches against its own map; weights from the end-point sensor model",
     },
 }
+REASONS["rbpf-thor"] = {
+    **REASONS["rbpf"],
+    "rbpf.trace_misses": "the tiles trace each beam's free cells, so the map knows where no beam has been",
+    "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back (experimental: data_4 still fails)",
+}
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
 departure of every profile has a reason here, and nothing else does."""
