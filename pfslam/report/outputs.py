@@ -41,6 +41,17 @@ def _check_name(name: str) -> str:
     return name
 
 
+def _output_file(name: str, out_dir: str | os.PathLike[str] | None, folder: str, suffix: str) -> Path | None:
+    """``<out_dir or $PFSLAM_REPORT_DIR>/<folder>/<name><suffix>``, its folder made; ``None`` without a folder."""
+    _check_name(name)
+    root = Path(out_dir) if out_dir is not None else output_dir()
+    if root is None:
+        return None
+    path = root / folder / f"{name}{suffix}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
 def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = None) -> Path | None:
     """Save a matplotlib figure as ``<out>/figures/<name>.png`` at :data:`FIGURE_DPI`.
 
@@ -60,12 +71,9 @@ def save_figure(fig: Any, name: str, out_dir: str | os.PathLike[str] | None = No
     Path or None
         The PNG written, or ``None`` when there is no output folder.
     """
-    _check_name(name)
-    root = Path(out_dir) if out_dir is not None else output_dir()
-    if root is None:
+    path = _output_file(name, out_dir, "figures", ".png")
+    if path is None:
         return None
-    path = root / "figures" / f"{name}.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
     # a figure holding an occupancy map keeps the resolution plot_slam_map gave it (walls visible)
     from ..plotting import holds_map
 
@@ -133,12 +141,9 @@ def save_arrays(name: str, out_dir: str | os.PathLike[str] | None = None, **arra
     """
     import numpy as np
 
-    _check_name(name)
-    root = Path(out_dir) if out_dir is not None else output_dir()
-    if root is None:
+    path = _output_file(name, out_dir, "arrays", ".npz")
+    if path is None:
         return None
-    path = root / "arrays" / f"{name}.npz"
-    path.parent.mkdir(parents=True, exist_ok=True)
     contents: dict[str, Any] = {k: np.asarray(v) for k, v in arrays.items()}
     np.savez(path, **contents)
     return path
