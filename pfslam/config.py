@@ -638,6 +638,9 @@ class RbpfSection:
         (:attr:`pfslam.rbpf.RbpfConfig.min_hit_ratio`); ``None``: every cell ever hit.
     count_per_scan : bool
         Hits and misses counted once per cell and scan (:attr:`pfslam.rbpf.RbpfConfig.count_per_scan`).
+    refine_final : bool
+        At the end, every scan's pose climbed on the heaviest particle's final map
+        (:attr:`pfslam.rbpf.RbpfConfig.refine_final`).
     sensor : pfslam.rbpf.SensorModelConfig
         The end-point model: σ, the field's reach, and the beam-correlation length (no temperature).
     proposal : pfslam.rbpf.ProposalConfig
@@ -649,6 +652,7 @@ class RbpfSection:
     trace_misses: bool = False
     min_hit_ratio: float | None = RbpfConfig.min_hit_ratio
     count_per_scan: bool = RbpfConfig.count_per_scan
+    refine_final: bool = RbpfConfig.refine_final
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: RbpfProposalConfig = field(default_factory=RbpfProposalConfig)
 

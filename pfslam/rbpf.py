@@ -158,6 +158,19 @@ class ProposalConfig:
         odometry is off by anything within the window (wheel slip, a bump, a stamp glitch) rather than
         by ``N(0, Σ_u)``. It caps what a large correction pays (about 12 in log-likelihood on
         the default window), so a loop closure or a real slip that fits far better still wins.
+    search_covers_turn : bool
+        Stretch the window's headings on to the pose as if the odometry had not turned since the last
+        update (``−θ`` for a turn ``θ``, plus the half-width beyond it): odometry that says it turned
+        by θ may not have turned at all. Off: measured both ways, it trades one log for another.
+        Intel's odometry has back-and-forth heading spikes between scans a few ms apart (scan 9303:
+        −31.8°, then +5.8° and +37.0°; seven such pairs in the log), and inside ±0.2 rad no correction
+        can undo them: the scan goes into the maps 30° off and a run can break there (seed 1 with
+        ``min_hit_ratio`` 0.3: 0.72 m). With the stretch on (30 particles, seeds 0–2, before
+        ``refine_final``) Intel closed on every seed (0.0415 / 0.0414 / 0.0406 m), but MIT CSAIL,
+        where 221 of 1573 updates turn more than 0.2 rad (up to 1.5), broke on every seed (0.509 /
+        0.505 / 0.513 m against 0.0345): where the turn is real, the stretched window finds a wrong
+        heading in the corridors. A window ±θ wide both ways (tried first) let a symmetric room pull Intel's
+        seed 1 27° the other way at scan 11555.
     """
 
     mode: str = "optimum"
@@ -176,6 +189,7 @@ class ProposalConfig:
     gaussian_xy_m: float = 0.02
     gaussian_yaw_rad: float = 0.01
     odometry_outlier_rate: float = 0.01
+    search_covers_turn: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in ("optimum", "gaussian"):
@@ -192,15 +206,29 @@ class ProposalConfig:
     @property
     def search_offsets(self) -> F64 | None:
         """``(M, 3)`` offsets of the window, nearest first (``None``: no window)."""
+        return self.window()[0]
+
+    def window(self, undo_turn_rad: float = 0.0) -> tuple[F64 | None, float]:
+        """The window's offsets ``(M, 3)`` (nearest first; ``None``: no window) and its volume (m² rad,
+        for :func:`robust_motion_log_prior`).
+
+        Headings span ``±search_yaw_rad`` and, with ``search_covers_turn``, reach on to ``undo_turn_rad``
+        (``−θ`` for an odometry turn ``θ``: the pose as if it had not turned), in whole steps.
+        """
         nx = int(round(self.search_xy_m / self.search_xy_step_m)) if self.search_xy_m > 0 else 0
         na = int(round(self.search_yaw_rad / self.search_yaw_step_rad)) if self.search_yaw_rad > 0 else 0
+        lo, hi = -na, na
+        if self.search_covers_turn and na > 0:
+            u = undo_turn_rad / self.search_yaw_step_rad
+            lo, hi = min(lo, int(math.floor(u + 1e-9)) - na), max(hi, int(math.ceil(u - 1e-9)) + na)
+        volume = ((2 * nx + 1) * self.search_xy_step_m) ** 2 * (hi - lo + 1) * self.search_yaw_step_rad
         if not (nx or na):
-            return None
+            return None, volume
         k = np.arange(-nx, nx + 1) * self.search_xy_step_m
-        a = np.arange(-na, na + 1) * self.search_yaw_step_rad
+        a = np.arange(lo, hi + 1) * self.search_yaw_step_rad
         g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
         out: F64 = g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
-        return out
+        return out, volume
 
 
 @dataclass(frozen=True)
@@ -244,6 +272,20 @@ class RbpfConfig:
         The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
         (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);
         ``False``: per end point and per beam.
+    refine_final : bool
+        At the end, climb every scan's pose on the heaviest particle's final map
+        (:meth:`Rbpf.refine_path`). The filter's pose at a scan knew only the scans before it, and
+        between updates it is odometry; the final map knows the whole run. Keeping that map fixed and
+        moving each pose uphill is one step of coordinate ascent on ``p(x_1:T, m | z, u)``, a cheap
+        smoother: it moves poses within the climb's reach (~0.1 m), never across a loop. The scans
+        are kept for it (float32, ~1.4 kB each for 180 beams). Relation error before → after, 30
+        particles, ``min_hit_ratio`` 0.3, seeds 0 / 1 / 2 (``scripts/rbpf_freiburg.py``): Intel
+        0.0433 → 0.0277, 0.725 → 0.715 (a broken run stays broken), 0.0435 → 0.0275; FR079 0.0640 →
+        0.0566, 0.0639 → 0.0562, 0.0640 → 0.0561; MIT CSAIL 0.0353 → 0.0328, 0.0351 → 0.0323, 0.0352
+        → 0.0326, for 0.4–1.9 s of CPU. Refining only the scans between updates gains less (Intel
+        seed 0 0.0290): the updates' own poses gain too. Rebuilding a map from the refined poses and
+        climbing again (three more rounds, seed 0) helps MIT CSAIL (0.0328 → 0.0308, 0.0298, 0.0291)
+        and hurts FR079 (0.0566 → 0.0574, 0.0574, 0.0578): not done.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -261,6 +303,7 @@ class RbpfConfig:
     trace_misses: bool = False
     min_hit_ratio: float | None = None
     count_per_scan: bool = True
+    refine_final: bool = True
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -421,15 +464,14 @@ class Rbpf:
         self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame
         self.best = 0
         self._resample = RESAMPLERS[config.resampler]
-        self._offsets = config.proposal.search_offsets
-        pc = config.proposal
-        self._window_volume = (2 * pc.search_xy_m + pc.search_xy_step_m) ** 2 * (2 * pc.search_yaw_rad + pc.search_yaw_step_rad)
+        self._windows: dict[int, tuple[F64 | None, float]] = {}  # by heading steps (search_covers_turn)
         self._hist_pose: list[F64] = []
         self._hist_parent: list[I64] = []
         self.neff: list[float] = []
         self.resampled: list[bool] = []
         self.timings: dict[str, float] = dict(window_s=0.0, climb_s=0.0, weight_s=0.0, write_s=0.0, resample_s=0.0,
-                                              update_s=0.0)
+                                              update_s=0.0, refine_s=0.0)
+        self._scans: list[NDArray[np.float32]] = []  # every scan's end points, for refine_path
         self.peak_tiles_live = 0  # the most live tiles seen (sampled every ``STATS_EVERY`` updates)
 
     @property
@@ -461,6 +503,42 @@ class Rbpf:
             b = j
         return out
 
+    def refine_path(self, poses: ArrayLike, min_points: int = 10) -> F64:
+        """Every scan's pose climbed on the heaviest particle's final map (``RbpfConfig.refine_final``).
+
+        Parameters
+        ----------
+        poses : (K, 3) array_like of float
+            The pose at every scan given to :meth:`update`, in order (e.g. :meth:`best_path` composed
+            with the odometry since each update).
+        min_points : int
+            Scans with fewer end points keep their pose.
+
+        Returns
+        -------
+        (K, 3) ndarray of float64
+            Each pose moved uphill on the scan log-likelihood of the final map's field
+            (:func:`pfslam.frontend.scanmatch.refine_poses`, the proposal's climb settings).
+        """
+        from .frontend.scanmatch import refine_poses
+
+        p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        if not self.config.refine_final:
+            raise ValueError("Rbpf.refine_path needs RbpfConfig.refine_final (the scans are kept only then)")
+        if len(p) != len(self._scans):
+            raise ValueError(f"Rbpf.refine_path: {len(p)} poses for {len(self._scans)} scans")
+        t0 = time.perf_counter()
+        fld, spec = self.maps.dense(self.best, "field")
+        fld = np.ascontiguousarray(fld, dtype=np.float32)
+        pc = self.config.proposal
+        out = p.copy()
+        for k, pts in enumerate(self._scans):
+            if len(pts) >= min_points:
+                out[k] = refine_poses(p[k : k + 1], pts.astype(np.float64), fld, spec, float(self.maps.floor),
+                                      pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings, pc.climb_max_iters)[0][0]
+        self.timings["refine_s"] += time.perf_counter() - t0
+        return out
+
     def update(self, points_body_m: ArrayLike, origin_body_m: ArrayLike, odom_increment_body: ArrayLike,
                ends_body_m: ArrayLike | None = None) -> RbpfStep:
         """Take one scan and the odometry increment that led to it.
@@ -486,6 +564,8 @@ class Rbpf:
         if not (cfg.trace_misses or cfg.min_hit_ratio is not None):
             ends = ends[:0]
         origin = np.asarray(origin_body_m, dtype=np.float64).reshape(2)
+        if cfg.refine_final:
+            self._scans.append(pts.astype(np.float32))
         self.moved = se2_compose(self.moved, np.asarray(odom_increment_body, dtype=np.float64).reshape(3))
         if self.n_updates == 0:  # the first scan makes the first map, at [0, 0, 0], shared by all
             self.poses = se2_compose(self.poses, self.moved)
@@ -545,7 +625,8 @@ class Rbpf:
         each optimum, or the Gaussian proposal's grid) and ``N_eff``, ``write_s`` the map writes (ray
         tracing, the field's discs and the copy-on-write detaches), ``resample_s`` the resampler, the
         tables' copy and the reference recount; ``update_s`` all of the updates, ``other_s`` what the
-        phases leave of it: the prediction, the points' decorrelation, the history).
+        phases leave of it: the prediction, the points' decorrelation, the history; ``refine_s``, after
+        the updates and not in ``update_s``: :meth:`refine_path`).
         """
         cfg = self.config
         ne = np.asarray(self.neff, dtype=np.float64)
@@ -561,7 +642,7 @@ class Rbpf:
                      pool_bytes=st.tiles_high * st.tile_bytes)
         return dict(particles=cfg.particles, updates=len(ne), resamples=int(np.sum(self.resampled)), neff=neff,
                     tiles=tiles, timings=dict(self.timings, other_s=self.timings["update_s"] - sum(
-                        v for k, v in self.timings.items() if k != "update_s")))
+                        v for k, v in self.timings.items() if k not in ("update_s", "refine_s"))))
 
     def _record(self, poses: F64, parent: I64, neff: float | None, resampled: bool) -> None:
         self._hist_pose.append(poses)
@@ -584,16 +665,17 @@ class Rbpf:
         if pc.mode == "optimum" and n > 1:
             start = se2_compose(pred, self.rng.normal(0.0, 1.0, size=(n, 3)) * sig)
         tm, t0 = self.timings, time.perf_counter()
-        if self._offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
+        offsets, volume = self._window(float(self.moved[2]))
+        if offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
-            cand = start[b] + self._offsets
-            s = self.maps.score(cand, weight_pts, owner=np.full(len(self._offsets), b))
+            cand = start[b] + offsets
+            s = self.maps.score(cand, weight_pts, owner=np.full(len(offsets), b))
             s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
-                                            self._window_volume)  # the posterior, not the likelihood
+                                            volume)  # the posterior, not the likelihood
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
-            start[take] += self._offsets[int(np.argmax(s))]
+            start[take] += offsets[int(np.argmax(s))]
         t1 = time.perf_counter()
         opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
                                  pc.climb_max_iters)
@@ -606,6 +688,16 @@ class Rbpf:
             opt, lw = self._sample_gaussian(opt, pred, sig, weight_pts)
         tm["weight_s"] += time.perf_counter() - t2
         return opt, lw
+
+    def _window(self, turn_rad: float) -> tuple[F64 | None, float]:
+        """The window's offsets and volume for an update whose odometry turned ``turn_rad`` (signed)."""
+        pc = self.config.proposal
+        key = int(round(-turn_rad / pc.search_yaw_step_rad)) if pc.search_covers_turn else 0
+        if abs(key) * pc.search_yaw_step_rad <= pc.search_yaw_rad:
+            key = 0  # within the half-width: the plain window
+        if key not in self._windows:
+            self._windows[key] = pc.window(key * pc.search_yaw_step_rad)
+        return self._windows[key]
 
     def _sample_gaussian(self, opt: F64, pred: F64, sig: F64, weight_pts: F64) -> tuple[F64, F64]:
         """Grisetti 2007 eqs. 9–12 on a 3 × 3 × 3 grid around each optimum: ``(drawn poses, log η)``."""
@@ -746,6 +838,8 @@ def run_log(log: ScanLog, config: RbpfConfig | None = None, seed: int | None = 0
         bar.close()
     path = f.best_path()
     pose = se2_compose(path[scan_update], scan_offset)
+    if cfg.refine_final:
+        pose = f.refine_path(pose)
     st = f.stats()
     timings = dict(f.timings, scan_s=t_scan, wall_s=time.perf_counter() - t_start)
     return RbpfResult(pose=pose, stamps_s=np.asarray(log.stamps_s, dtype=np.float64).copy(),

@@ -303,7 +303,8 @@ class ParticleSlam:
         if self.rbpf is not None:
             nodes = np.array([s.node for s in steps], dtype=np.int64)
             offsets = np.array([s.node_offset for s in steps], dtype=np.float64).reshape(-1, 3)
-            return se2_compose(self.rbpf.best_path()[nodes], offsets)
+            path = se2_compose(self.rbpf.best_path()[nodes], offsets)
+            return self.rbpf.refine_path(path) if self.rbpf.config.refine_final else path
         if self.graph is None:
             return None
         with self._timed("loop_s"):
@@ -398,7 +399,7 @@ def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
         particles=cfg.particles, update_travel_m=g.travel_m, update_turn_rad=g.turn_rad, resample_threshold=cfg.resample.threshold,
         resampler=cfg.resample.method, resolution_m=cfg.map.resolution_m, tile_cells=r.tile_cells,
         map_half_width_m=cfg.map.half_width_m, trace_misses=r.trace_misses, min_hit_ratio=r.min_hit_ratio,
-        count_per_scan=r.count_per_scan, sensor=r.sensor, proposal=r.proposal,
+        count_per_scan=r.count_per_scan, refine_final=r.refine_final, sensor=r.sensor, proposal=r.proposal,
     )  # fmt: skip
 
 

@@ -64,7 +64,7 @@ def test_decorrelated_points_keep_one_per_box_in_beam_order() -> None:
 
 def test_gating_ancestry_and_the_first_map(room) -> None:
     log, _ = room
-    cfg = RbpfConfig(particles=4, update_travel_m=0.3, update_turn_rad=0.15)
+    cfg = RbpfConfig(particles=4, update_travel_m=0.3, update_turn_rad=0.15, refine_final=False)
     res = run_log(log.slice(0, 120), cfg, seed=0)
     inc = log.odom_increment_body()
     moved, want = np.zeros(3), []
@@ -95,6 +95,22 @@ def test_the_rbpf_tracks_a_drifting_room(room, mode) -> None:
     assert _ate(res.pose, true) < 0.03
     assert res.pose.shape == (len(log), 3)
     assert res.stats.tiles_live > 0 and res.stats.bytes_per_particle > 0
+
+
+def test_the_final_refinement_moves_poses_a_little_and_not_the_wrong_way(room) -> None:
+    log, true = room
+    raw = run_log(log, RbpfConfig(particles=8, refine_final=False), seed=1)
+    ref = run_log(log, RbpfConfig(particles=8), seed=1)
+    assert np.array_equal(raw.neff, ref.neff)  # the filter itself is the same; only the output moves
+    assert ref.filter is not None and ref.timings["refine_s"] > 0
+    step = np.hypot(*(ref.pose[:, :2] - raw.pose[:, :2]).T)
+    assert 0 < step.max() < 0.2 and np.median(step) < 0.02  # within the climb's reach, mostly millimetres
+    assert _ate(ref.pose, true) <= _ate(raw.pose, true) + 1e-3
+    with pytest.raises(ValueError, match="poses for"):
+        ref.filter.refine_path(ref.pose[:-1])
+    with pytest.raises(ValueError, match="refine_final"):
+        assert raw.filter is not None
+        raw.filter.refine_path(raw.pose)
 
 
 def test_seeds_are_deterministic(room) -> None:
