@@ -76,6 +76,29 @@ def test_field_and_score_equal_the_dense_field() -> None:
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
 
 
+def test_climb_and_score_give_the_same_numbers_on_one_thread_or_all() -> None:
+    import numba
+
+    rng = np.random.default_rng(5)
+    n = 12
+    m = TiledMaps(n, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.35, half_width_m=2.0)
+    for i in range(n):
+        pts = rng.uniform(-1.5, 1.5, size=(40, 2))
+        m.write(np.zeros((1, 3)), [0.0, 0.0], pts, pts, owner=[i])
+    poses = np.c_[rng.uniform(-0.3, 0.3, (n, 2)), rng.uniform(-0.5, 0.5, n)]
+    scan = rng.uniform(-1.0, 1.0, size=(30, 2))
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = m.climb(poses, scan), m.score(poses, scan)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        every = m.climb(poses, scan), m.score(poses, scan)
+    finally:
+        numba.set_num_threads(threads)
+    assert np.array_equal(one[0][0], every[0][0]) and np.array_equal(one[0][1], every[0][1])
+    assert np.array_equal(one[1], every[1])
+
+
 def test_write_into_one_map_never_changes_another() -> None:
     m = TiledMaps(2, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0)
     wall = np.c_[np.full(20, 1.0), np.linspace(-1, 1, 20)]

@@ -320,18 +320,20 @@ def _score(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift):  # p
     return total
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _score_particles(poses, owner, bx, by, tables, field, x0, y0, inv, floor, shift, out):  # pragma: no cover
-    for k in range(poses.shape[0]):
+    # each pose on its own: the same numbers on any number of threads (NUMBA_NUM_THREADS)
+    for k in numba.prange(poses.shape[0]):
         out[k] = _score(poses[k, 0], poses[k, 1], poses[k, 2], bx, by, tables, owner[k], field, x0, y0, inv, floor,
                         shift)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy_step, yaw_step, n_halvings,
                      max_iters, out, ll):  # pragma: no cover - compiled
-    # GMapping's hill climb (as pfslam.frontend.scanmatch.refine_poses), particle i on its own map
-    for i in range(poses.shape[0]):
+    # GMapping's hill climb (as pfslam.frontend.scanmatch.refine_poses), particle i on its own map; the
+    # particles in parallel (reads only), each on its own, so any thread count gives the same numbers
+    for i in numba.prange(poses.shape[0]):
         x = poses[i, 0]
         y = poses[i, 1]
         yaw = poses[i, 2]
