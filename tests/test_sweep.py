@@ -325,3 +325,19 @@ def test_a_setting_that_is_a_tuple_in_one_run_and_a_number_in_another_reads_back
     table = sw.read_results(tmp_path)
     assert table.column("param.motion.noise.std").to_pylist() == ["[0.001, 0.001, 0.001]", "0.03"]
     assert table.column("ate_rmse_m").to_pylist() == [0.1, 0.2]
+
+
+def test_seed_table_medians_each_seed_and_ratio_of_medians() -> None:
+    import pyarrow as pa
+
+    from pfslam.eval.sweep_summary import markdown_table, seed_table
+
+    rows = [dict(config_name=c, dataset=d, seed=s, status=st, relations_trans_mean_m=v) for c, d, s, v, st in [
+        ("a", "x", 0, 0.1, "ok"), ("a", "x", 1, 0.2, "ok"), ("a", "x", 2, 0.3, "ok"), ("b", "x", 0, 0.5, "ok"),
+        ("b", "x", 1, 0.1, "ok"), ("b", "x", 2, 0.5, "ok"), ("b", "y", 0, 1.0, "ok"), ("b", "x", 3, 9.0, "failed")]]
+    head, body = seed_table(pa.Table.from_pylist(rows), "a", ["x", "y"], order=["b", "a"])
+    assert len(head) == 5 and [r[0] for r in body] == ["b", "a"]
+    assert body[0][1:3] == ["0.5000 (0.500 / 0.100 / 0.500)", "**2.50**"]  # median 0.5 against 0.2: more than double
+    assert body[1][1:3] == ["0.2000 (0.100 / 0.200 / 0.300)", "1.00"]
+    assert body[0][3] == "not run"  # no baseline run on y to compare with
+    assert markdown_table(head, body).count("\n") == 3

@@ -173,6 +173,51 @@ def effects(table: pa.Table, baseline: str, metrics: Sequence[str] | None = None
     return out
 
 
+def seed_table(table: pa.Table, baseline: str, datasets: Sequence[str], metric: str = "relations_trans_mean_m",
+               order: Sequence[str] | None = None) -> tuple[list[str], list[list[str]]]:
+    """Per configuration (rows) and data set (column pairs): the median of ``metric`` over the seeds, each
+    seed's value in brackets, and the ratio of that median to the baseline's over the same seeds.
+
+    A ratio above 2 is marked ``**…**`` (the issue's rule for a sensitivity table: no setting may more than
+    double an error); a cell without finished runs reads "not run".
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        Sweep results (:func:`pfslam.eval.sweep.read_results`).
+    baseline : str
+        The configuration the ratios are taken against.
+    datasets : sequence of str
+    metric : str
+    order : sequence of str, optional
+        Row order (e.g. the spec's configurations); default: first appearance.
+
+    Returns
+    -------
+    head : list of str
+    body : list of list of str
+    """
+    rows = [r for r in _rows(table) if r["status"] == "ok" and r.get(metric) is not None]
+    value = {(r["config_name"], r["dataset"], int(r["seed"])): float(r[metric]) for r in rows}
+    names = list(order) if order is not None else _order(rows, "config_name")
+    unit = KNOWN_METRICS.get(metric, (metric, True))[0]
+    head = ["configuration"] + [h for d in datasets for h in (f"{d}: {unit}", "×")]
+    body = []
+    for name in names:
+        row = [name]
+        for d in datasets:
+            seeds = sorted(s for (n, dd, s) in value if n == name and dd == d and (baseline, d, s) in value)
+            if not seeds:
+                row += ["not run", ""]
+                continue
+            e = float(np.median([value[(name, d, s)] for s in seeds]))
+            ratio = e / float(np.median([value[(baseline, d, s)] for s in seeds]))
+            each = " (" + " / ".join(f"{value[(name, d, s)]:.3f}" for s in seeds) + ")" if len(seeds) > 1 else ""
+            row += [f"{e:.4f}{each}", f"**{ratio:.2f}**" if ratio > 2 else f"{ratio:.2f}"]
+        body.append(row)
+    return head, body
+
+
 def _fmt(x: float) -> str:
     return "–" if not np.isfinite(x) else f"{x:.4g}"
 
@@ -191,7 +236,8 @@ def _effect_rows(es: Sequence[Effect]) -> tuple[list[str], list[list[str]]]:
     return head, body
 
 
-def _md_table(head: list[str], body: list[list[str]]) -> str:
+def markdown_table(head: list[str], body: list[list[str]]) -> str:
+    """A Markdown table of a header and rows of strings (``|`` in a cell escaped)."""
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
     return "\n".join(lines)
@@ -201,10 +247,10 @@ def markdown(cs: Sequence[Cell], es: Sequence[Effect] | None = None, baseline: s
              n_boot: int = 10_000, seed: int = 0) -> str:
     """The summary as Markdown: the cells, then (with a baseline) the effects."""
     out = [f"Per configuration and data set over seeds: mean, median and a percentile-bootstrap 95 % interval "
-           f"of the mean ({n_boot} resamples, rng seed {seed}).", "", _md_table(*_cell_rows(cs))]
+           f"of the mean ({n_boot} resamples, rng seed {seed}).", "", markdown_table(*_cell_rows(cs))]
     if es:
         out += ["", f"Against `{baseline}`, paired by seed: mean difference (configuration − baseline) and a "
-                    f"paired-bootstrap 95 % interval.", "", _md_table(*_effect_rows(es))]
+                    f"paired-bootstrap 95 % interval.", "", markdown_table(*_effect_rows(es))]
     return "\n".join(out) + "\n"
 
 
