@@ -8,7 +8,8 @@
   proposal on hit counts, one particle;
 * ``benchmark`` — that, with the odometry's time offset estimated and moving objects faded from the
   matcher's map;
-* ``rbpf`` — the Rao-Blackwellized filter: 30 particles, each with its own map (experimental).
+* ``rbpf`` — the Rao-Blackwellized filter: 30 particles, each with its own map (the default of
+  ``pfslam run --log``).
 
 ``pfslam profiles`` lists them, ``pfslam profiles NAME`` prints one as TOML.
 """
@@ -74,14 +75,20 @@ BENCHMARK = SCANMATCH.with_({
     "proposal.matcher.field.min_hit_ratio": 0.3,
 })
 
-# the Rao-Blackwellized filter (issue 10, first round): 30 particles, each matched against its own map
-# (copy-on-write tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of
-# wall), selective resampling below N/2; not the default yet: Intel breaks on one seed in three
-# (0.56-0.59 m: a loop that does not close) and FR079 stays at 0.070 m (the benchmark profile: 0.061).
-# Its window, search share, outlier rate, σ, correlation length and resampling threshold were chosen on
-# these logs; at x0.5 / x2 each (sweeps/rbpf_sensitivity.toml, first 1200 scans of each log, seed 0 only,
-# so Intel's loops are not in it) none more than doubled an error (largest: search_share x2 on MIT CSAIL,
-# x1.10): sweeps/results/rbpf_sensitivity/README.md
+# the Rao-Blackwellized filter (issue 10): 30 particles, each matched against its own map (copy-on-write
+# tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of wall), selective
+# resampling below N/2, every scan's pose climbed on the final map at the end (rbpf.refine_final), and the
+# benchmark profile's hit ratio: cells hit in under 30 % of the scans that saw them leave the field.
+# Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py):
+#   Intel 0.0277 / 0.715 / 0.0275   FR079 0.0566 / 0.0562 / 0.0561   MIT CSAIL 0.0328 / 0.0323 / 0.0326
+#   the hit ratio off: Intel 0.547 / 0.0247 / 0.0240, FR079 0.0643 / 0.0631 / 0.0631, MIT CSAIL 0.0301 /
+#   0.0297 / 0.0300 (better on two logs, but FR079 above benchmark's 0.061)
+# Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`;
+# but one Intel seed in three breaks at scans 9303-9305, where a scan and the odometry are out of step by one
+# (scan to scan they turn -30, +35, +5 deg; the odometry -31.8, +5.8, +37.0): the heading error is beyond
+# the window, goes into the maps, and no particle keeps the right one (pfslam.rbpf.ProposalConfig.
+# search_covers_turn, measured and left off). Its constants were chosen on these logs: each at
+# x0.5 / x2 in sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/.
 RBPF = SlamConfig(
     particles=30,
     scan=ScanConfig(max_hit_range_m=15.0),
@@ -89,7 +96,7 @@ RBPF = SlamConfig(
     gating=GatingConfig(travel_m=0.2, turn_rad=0.1),
     resample=ResampleConfig(method="systematic", threshold=0.5),
     time_offset=TimeOffsetConfig(offset_s="auto"),
-    rbpf=RbpfSection(enabled=True),
+    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3),
 )
 
 # the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know. The lidar,
@@ -155,6 +162,7 @@ REASONS: dict[str, dict[str, str]] = {
         "resample.threshold": "selective resampling below N/2, GMapping's rule: resampling less often loses fewer hypotheses",
         "time_offset.offset_s": "the odometry's time offset is estimated from a first pass over 600 scans",
         "rbpf.enabled": "every particle keeps and matches against its own map; weights from the end-point sensor model",
+        "rbpf.min_hit_ratio": "cells hit in under 30 % of the scans that saw them (people walking by) leave each particle's field, as in the benchmark profile",
     },
 }
 REASONS["rbpf-thor"] = {
@@ -171,7 +179,7 @@ SUMMARIES: dict[str, str] = {
     "best": "the simulated THOR sets (SE(2) motion, tempered weights, weighted mean, sticky walls)",
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
-    "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (experimental, not yet a default)",
+    "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
     "rbpf-thor": "rbpf for THOR's tilted lidar: end points where the map knows nothing left out (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""

@@ -66,11 +66,15 @@ if TYPE_CHECKING:
 #: Travelled-distance windows of the RPE written to ``metrics.json``, metres.
 RPE_DISTANCES_M = (1.0, 5.0, 10.0)
 DEFAULT_PROFILE = "best"
-#: The profile of ``pfslam run --log`` (planar logs) when ``--profile`` is not given: the one that maps
-#: planar logs today (``best`` stays at odometry level on them); the RBPF once it lands.
-PLANAR_PROFILE = "benchmark"
+#: The profile of ``pfslam run --log`` (planar logs) when ``--profile`` is not given: the RBPF, whose
+#: medians of three seeds beat the one-particle ``benchmark`` on all three scored logs (see
+#: :data:`pfslam.profiles.RBPF`; ``best`` stays at odometry level on planar logs).
+PLANAR_PROFILE = "rbpf"
 #: Memory a particle takes in the loop (poses, weights, their copies and per-particle scores), bytes.
 BYTES_PER_PARTICLE = 256
+#: The same with ``rbpf.enabled``, where each particle has its own map: twice the most measured (1.1 MiB a
+#: particle at the end of MIT CSAIL with 30 particles, tiles shared copy-on-write; 0.6 MiB at Intel's peak).
+RBPF_BYTES_PER_PARTICLE = 2 * 2**20
 
 
 # --- inputs -------------------------------------------------------------------------------------
@@ -384,7 +388,8 @@ def config_from_args(args: argparse.Namespace) -> tuple[SlamConfig, str]:
         cfg = config.with_(changes)
     except (ValueError, TypeError) as e:
         raise InputError(f"{', '.join('--' + o for o, p in OVERRIDES.items() if p in changes)}: {e}") from None
-    need, free = cfg.particles * BYTES_PER_PARTICLE, available_memory_bytes()
+    need = cfg.particles * (RBPF_BYTES_PER_PARTICLE if cfg.rbpf.enabled else BYTES_PER_PARTICLE)
+    free = available_memory_bytes()
     if free is not None and need > free // 2:
         raise InputError(f"--particles {cfg.particles} needs about {need / 2**30:.3g} GiB; "
                          f"{free / 2**30:.3g} GiB of memory are available")  # fmt: skip

@@ -47,6 +47,7 @@ def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]
         (["--noise", "nan"], "--noise: NoiseConfig: noise must be finite"),
         (["--seed", "-1"], "--seed must be a non-negative integer"),
         (["--particles", "1000000000000"], "--particles 1000000000000 needs about"),
+        (["--profile", "rbpf", "--particles", "100000"], "--particles 100000 needs about 195 GiB"),  # a map each
         (["--profile", "nope"], "unknown --profile 'nope'"),
         (["--max-scans", "1"], "--max-scans must be at least 2"),
     ],
@@ -76,13 +77,13 @@ def test_a_second_run_replaces_the_first_whole(room_bag: Path, tmp_path: Path, c
     out = tmp_path / "out"
     argv = ["run", "--log", str(room_bag), "--out", str(out), "--no-progress", "--particles", "3"]
     status, err = _run([*argv, "--snapshots", "2"], capsys)
-    assert status == 0 and "pfslam: profile benchmark (the default for planar logs" in err
+    assert status == 0 and "pfslam: profile rbpf (the default for planar logs" in err
     first = sorted(p.name for p in out.iterdir())
     assert any(name.startswith("map_scan") for name in first)
     status, _ = _run(argv, capsys)
     second = sorted(p.name for p in out.iterdir())
     assert status == 0 and not any(name.startswith("map_scan") for name in second)  # nothing of the first run left
-    assert json.loads((out / "metrics.json").read_text())["profile"] == "benchmark"
+    assert json.loads((out / "metrics.json").read_text())["profile"] == "rbpf"
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".out")] == []  # no temporary folder left
 
 
@@ -145,7 +146,7 @@ def test_info_describes_a_log(room_bag: Path, tmp_path: Path, capsys: pytest.Cap
     assert main(["info", str(room_bag), "--json", str(out)]) == 0
     text = capsys.readouterr().out
     assert "room (rosbag1): 30 scans over 2.9 s, 10 Hz" in text and "beams              61" in text
-    assert "pfslam run --log uses the profile 'benchmark'" in text and "defects            none found" in text
+    assert "pfslam run --log uses the profile 'rbpf'" in text and "defects            none found" in text
     d = json.loads(out.read_text())
     assert d["scans"] == 30 and d["geometries"][0]["beams"] == 61 and d["odom_messages"] == 30
 
