@@ -1,4 +1,4 @@
-"""Score the RBPF (pfslam.rbpf) on the Freiburg logs: one JSON line per log and seed.
+"""Score the RBPF (pfslam.rbpf, the rbpf profile's filter) on the Freiburg logs: one JSON line per log and seed.
 
     PFSLAM_DATA_DIR=../shared/data NUMBA_NUM_THREADS=1 python scripts/rbpf_freiburg.py \
         --logs intel fr079 mit-csail --seeds 0 1 2 --particles 30 [--max-scans N] [--set sensor.sigma_m=0.1]
@@ -16,18 +16,22 @@ from typing import Any
 
 from pfslam.eval.benchmark import FREIBURG_LOGS, _freiburg_paths, load_log
 from pfslam.eval.metrics import read_relations, relation_errors
+from pfslam.profiles import PROFILES
 from pfslam.rbpf import RbpfConfig, run_log
+from pfslam.slam import rbpf_config
 
 
 def configured(changes: list[str], particles: int) -> RbpfConfig:
-    cfg = RbpfConfig(particles=particles)
+    """The ``rbpf`` profile's filter with ``particles`` and the ``--set`` changes (``KEY=VALUE``, fields of
+    :class:`pfslam.rbpf.RbpfConfig`, one level of nesting)."""
+    cfg = replace(rbpf_config(PROFILES["rbpf"]), particles=particles)
     for item in changes:
         key, value = item.split("=", 1)
         parts = key.split(".")
         v: object = value if not value.replace(".", "", 1).replace("-", "", 1).replace("e", "", 1).isdigit() else (
             float(value) if any(ch in value for ch in ".e") else int(value))
-        if value == "None":
-            v = None
+        if value in ("None", "True", "False"):
+            v = {"None": None, "True": True, "False": False}[value]
         if len(parts) == 1:
             cfg = replace(cfg, **{parts[0]: v})  # type: ignore[arg-type]
         else:
@@ -46,6 +50,7 @@ def main() -> int:
     p.add_argument("--set", nargs="*", default=[], help="config changes, e.g. sensor.sigma_m=0.1")
     p.add_argument("--save-dir", default=None, help="write <log>_<seed>_pose.npy and _neff.npy there")
     p.add_argument("--killian", action="store_true", help="map MIT Killian (not scored): time, tiles, peak memory")
+    p.add_argument("--map-png", default=None, help="with --killian: draw the map (ROS convention) and path there")
     a = p.parse_args()
     cfg = configured(a.set, a.particles)
     if a.killian:
@@ -66,6 +71,22 @@ def main() -> int:
                           "max_tiles_live": res.max_tiles_live, "tiles_high": res.stats.tiles_high,
                           "mb_per_particle": round(res.stats.bytes_per_particle / 2**20, 2),
                           "maxrss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)}), flush=True)
+        if a.map_png is not None:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+
+            from pfslam.eval.metrics import dead_reckoning
+            from pfslam.plotting import plot_slam_map
+            from pfslam.profiles import PROFILES
+            from pfslam.scans import map_from_poses
+
+            grid_map, _ = map_from_poses(log, res.pose, [0, *res.update_scans.tolist()], PROFILES["rbpf"])
+            fig, ax = plt.subplots(figsize=(12, 12), layout="constrained")
+            plot_slam_map(grid_map.logodds, grid_map.spec, track=res.pose, dead_reckoning=dead_reckoning(log), ax=ax,
+                          title=f"MIT Killian: rbpf, {a.particles} particles, seed {a.seeds[0]}")
+            fig.savefig(a.map_png, dpi=100)
         return 0
     offset: float | str | None = None if a.offset == "none" else (a.offset if a.offset == "auto" else float(a.offset))
     for name in a.logs:
