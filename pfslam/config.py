@@ -641,6 +641,10 @@ class RbpfSection:
     refine_final : bool
         At the end, every scan's pose climbed on the heaviest particle's final map
         (:attr:`pfslam.rbpf.RbpfConfig.refine_final`).
+    min_fit_ratio : float or None
+        Skip an update whose scan fits no pose in the window (:attr:`pfslam.rbpf.RbpfConfig.min_fit_ratio`).
+    max_skips : int
+        The most updates in a row it may skip.
     sensor : pfslam.rbpf.SensorModelConfig
         The end-point model: σ, the field's reach, and the beam-correlation length (no temperature).
     proposal : pfslam.rbpf.ProposalConfig
@@ -653,6 +657,8 @@ class RbpfSection:
     min_hit_ratio: float | None = RbpfConfig.min_hit_ratio
     count_per_scan: bool = RbpfConfig.count_per_scan
     refine_final: bool = RbpfConfig.refine_final
+    min_fit_ratio: float | None = RbpfConfig.min_fit_ratio
+    max_skips: int = RbpfConfig.max_skips
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: RbpfProposalConfig = field(default_factory=RbpfProposalConfig)
 

@@ -41,10 +41,14 @@ most ~11 when large, so along-corridor ties (the window took 0.5–0.7 m jumps o
 (the odometry's yaw off by 0.1–0.2 rad while turning in place, gains of hundreds) and loop closures
 still win. A plain Gaussian prior vetoed Intel's last loop (seed 0: 0.12 m against 0.04 m).
 
-**Known limit.** On Intel one seed in three still breaks (0.56–0.59 m: seed 1 before the prior, seed
-0 with it), each time the same way: short relations fine (0.036 m), the loop closed around
-t ≈ 1800–2200 s left off, so the long relations ending there and after are 1–3 m out. Whether a
-particle that closes it survives is a matter of chance: the particles' diversity, not the window.
+**Scans that fit nowhere.** On Intel one seed in three broke (0.56–0.72 m), each time at the same
+places: scans 9303–9305 and 11550–11555, where the robot turns in place and the log holds stale scans
+(11552 and 11554 lie 44° behind their neighbours, scan to scan) and a scan out of step with the
+odometry by one (9304: the scan has turned +35°, the odometry +5.8°, which it makes up at 9305). No
+pose in the window fits such a scan; written into the maps at a wrong heading, it leaves every
+particle on a corrupted map. ``RbpfConfig.min_fit_ratio`` skips the update instead (the odometry keeps
+adding up until a scan fits again): 30 particles, seeds 0 / 1 / 2, Intel 0.0287 / 0.0287 / 0.0276 m
+(without it 0.0277 / 0.715 / 0.0275), FR079 and MIT CSAIL within 2 % of their values without it.
 
 **Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
 through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
@@ -286,6 +290,17 @@ class RbpfConfig:
         seed 0 0.0290): the updates' own poses gain too. Rebuilding a map from the refined poses and
         climbing again (three more rounds, seed 0) helps MIT CSAIL (0.0328 → 0.0308, 0.0298, 0.0291)
         and hurts FR079 (0.0566 → 0.0574, 0.0574, 0.0578): not done.
+    min_fit_ratio : float or None
+        Skip an update (no weights, no map write; the odometry keeps adding up) when, at the heaviest
+        particle's best pose in the window, fewer than this fraction of the scan's end points that fall
+        where its map knows something (:meth:`pfslam.maps.TiledMaps.known`) lie within ``2σ`` of an
+        occupied cell; at most ``max_skips`` updates in a row. Intel has stale scans (11552, 11554: 44°
+        behind their neighbours, scan to scan) and scans out of step with the odometry by one (9304):
+        no pose in the window fits them, and written into the maps they broke one run in three.
+        Needs the misses (``trace_misses`` or ``min_hit_ratio``). ``None``: every update is taken.
+    max_skips : int
+        The most updates in a row that ``min_fit_ratio`` may skip (a changed world must not stop the
+        mapping).
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -304,6 +319,8 @@ class RbpfConfig:
     min_hit_ratio: float | None = None
     count_per_scan: bool = True
     refine_final: bool = True
+    min_fit_ratio: float | None = None
+    max_skips: int = 5
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -320,6 +337,11 @@ class RbpfConfig:
             raise ValueError(f"RbpfConfig.min_hit_ratio must be in (0, 1] or None, got {self.min_hit_ratio}")
         if self.tile_cells < 2 or self.tile_cells & (self.tile_cells - 1):
             raise ValueError(f"RbpfConfig.tile_cells must be a power of two >= 2, got {self.tile_cells}")
+        if self.min_fit_ratio is not None and not (0.0 < self.min_fit_ratio <= 1.0):
+            raise ValueError(f"RbpfConfig.min_fit_ratio must be in (0, 1] or None, got {self.min_fit_ratio}")
+        if self.min_fit_ratio is not None and not (self.trace_misses or self.min_hit_ratio is not None):
+            raise ValueError("RbpfConfig: min_fit_ratio needs the misses (trace_misses or min_hit_ratio)")
+        non_negative(self, "max_skips")
         if self.sensor.skip_unknown and not self.trace_misses:
             raise ValueError("RbpfConfig: sensor.skip_unknown needs trace_misses (what the map knows is where beams went)")
 
@@ -473,6 +495,9 @@ class Rbpf:
                                               update_s=0.0, refine_s=0.0)
         self._scans: list[NDArray[np.float32]] = []  # every scan's end points, for refine_path
         self.peak_tiles_live = 0  # the most live tiles seen (sampled every ``STATS_EVERY`` updates)
+        self.skipped: list[int] = []  # update attempts skipped by min_fit_ratio (their scan numbers)
+        self._skips_in_row = 0
+        self._calls = 0  # scans given to update
 
     @property
     def n_updates(self) -> int:
@@ -564,6 +589,7 @@ class Rbpf:
         if not (cfg.trace_misses or cfg.min_hit_ratio is not None):
             ends = ends[:0]
         origin = np.asarray(origin_body_m, dtype=np.float64).reshape(2)
+        self._calls += 1
         if cfg.refine_final:
             self._scans.append(pts.astype(np.float32))
         self.moved = se2_compose(self.moved, np.asarray(odom_increment_body, dtype=np.float64).reshape(3))
@@ -579,7 +605,14 @@ class Rbpf:
         if not (dist >= cfg.update_travel_m or turn >= cfg.update_turn_rad) or len(pts) == 0:
             return RbpfStep(False, self.pose())
         t0 = time.perf_counter()
-        new, lw = self._propose(pts, dist, turn)  # times its window, climb and weights itself
+        proposed = self._propose(pts, dist, turn)  # times its window, climb and weights itself
+        if proposed is None:  # the scan fits no pose in the window: skipped, the odometry adds up
+            self.skipped.append(self._calls - 1)
+            self._skips_in_row += 1
+            self.timings["update_s"] += time.perf_counter() - t0
+            return RbpfStep(False, self.pose())
+        self._skips_in_row = 0
+        new, lw = proposed
         t1 = time.perf_counter()
         self.log_w = normalise_log_weights(self.log_w + lw)
         w = weights_from_log(self.log_w)
@@ -640,7 +673,8 @@ class Rbpf:
         tiles: dict[str, float | int] = dict(vars(st))
         tiles.update(peak_tiles_live=peak, peak_bytes_per_particle=(peak * st.tile_bytes + st.table_bytes) / cfg.particles,
                      pool_bytes=st.tiles_high * st.tile_bytes)
-        return dict(particles=cfg.particles, updates=len(ne), resamples=int(np.sum(self.resampled)), neff=neff,
+        return dict(particles=cfg.particles, updates=len(ne), resamples=int(np.sum(self.resampled)),
+                    skipped=len(self.skipped), neff=neff,
                     tiles=tiles, timings=dict(self.timings, other_s=self.timings["update_s"] - sum(
                         v for k, v in self.timings.items() if k not in ("update_s", "refine_s"))))
 
@@ -651,8 +685,9 @@ class Rbpf:
             self.neff.append(neff)
             self.resampled.append(resampled)
 
-    def _propose(self, pts: F64, dist: float, turn: float) -> tuple[F64, F64]:
-        """New poses ``(N, 3)`` and their log-weight increments ``(N,)`` (see :class:`ProposalConfig`)."""
+    def _propose(self, pts: F64, dist: float, turn: float) -> tuple[F64, F64] | None:
+        """New poses ``(N, 3)`` and their log-weight increments ``(N,)`` (see :class:`ProposalConfig`);
+        ``None`` when ``min_fit_ratio`` skips the update."""
         pc, sc = self.config.proposal, self.config.sensor
         n = self.config.particles
         pred = se2_compose(self.poses, self.moved)
@@ -672,6 +707,9 @@ class Rbpf:
             s = self.maps.score(cand, weight_pts, owner=np.full(len(offsets), b))
             s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
                                             volume)  # the posterior, not the likelihood
+            if self._unfit(pts, cand[int(np.argmax(s))]):
+                tm["window_s"] += time.perf_counter() - t0
+                return None
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
@@ -688,6 +726,17 @@ class Rbpf:
             opt, lw = self._sample_gaussian(opt, pred, sig, weight_pts)
         tm["weight_s"] += time.perf_counter() - t2
         return opt, lw
+
+    def _unfit(self, pts: F64, pose: F64) -> bool:
+        """Whether ``min_fit_ratio`` skips an update whose heaviest particle's best window pose is ``pose``."""
+        cfg = self.config
+        if cfg.min_fit_ratio is None or self._skips_in_row >= cfg.max_skips:
+            return False
+        known = self.maps.known(pose, pts, self.best)
+        if known.sum() < 10:  # too little seen to judge
+            return False
+        fit = self.maps.cell_fields(pose, pts[known], self.best) > -2.0  # within 2σ of an occupied cell
+        return bool(fit.mean() < cfg.min_fit_ratio)
 
     def _window(self, turn_rad: float) -> tuple[F64 | None, float]:
         """The window's offsets and volume for an update whose odometry turned ``turn_rad`` (signed)."""

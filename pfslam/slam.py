@@ -399,7 +399,8 @@ def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
         particles=cfg.particles, update_travel_m=g.travel_m, update_turn_rad=g.turn_rad, resample_threshold=cfg.resample.threshold,
         resampler=cfg.resample.method, resolution_m=cfg.map.resolution_m, tile_cells=r.tile_cells,
         map_half_width_m=cfg.map.half_width_m, trace_misses=r.trace_misses, min_hit_ratio=r.min_hit_ratio,
-        count_per_scan=r.count_per_scan, refine_final=r.refine_final, sensor=r.sensor, proposal=r.proposal,
+        count_per_scan=r.count_per_scan, refine_final=r.refine_final, min_fit_ratio=r.min_fit_ratio,
+        max_skips=r.max_skips, sensor=r.sensor, proposal=r.proposal,
     )  # fmt: skip
 
 

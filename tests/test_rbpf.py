@@ -201,3 +201,27 @@ def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -
     with pytest.raises(ValueError, match="trace_misses"):
         RbpfConfig(sensor=SensorModelConfig(skip_unknown=True))
     RbpfConfig(trace_misses=True, sensor=SensorModelConfig(skip_unknown=True))
+
+
+def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds_up() -> None:
+    # a room's corner seen from inside, then the same corner 45° off (a stale scan): skipped, not written
+    walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
+             np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
+    scan = np.concatenate(walls)
+    c, s = math.cos(math.radians(45)), math.sin(math.radians(45))
+    stale = scan @ np.array([[c, s], [-s, c]])
+    cfg = RbpfConfig(particles=4, trace_misses=True, min_fit_ratio=0.5, max_skips=2)
+    f = Rbpf(cfg, np.random.default_rng(0))
+    assert f.update(scan, np.zeros(2), np.zeros(3)).updated
+    step = f.update(stale, np.zeros(2), np.array([0.3, 0.0, 0.0]))
+    assert not step.updated and f.skipped == [1] and f.summary()["skipped"] == 1
+    np.testing.assert_allclose(f.pose(), [0.3, 0.0, 0.0])  # the odometry since the last update is kept
+    moved_back = scan + np.array([-0.3, 0.0])  # the same walls seen from 0.3 m on
+    assert f.update(moved_back, np.zeros(2), np.zeros(3)).updated  # fits: taken, with the motion added up
+    assert abs(f.pose()[0] - 0.3) < 0.05
+    g = Rbpf(cfg, np.random.default_rng(0))  # at most max_skips in a row
+    g.update(scan, np.zeros(2), np.zeros(3))
+    steps = [g.update(stale, np.zeros(2), np.array([0.3, 0.0, 0.0])).updated for _ in range(3)]
+    assert steps == [False, False, True]
+    with pytest.raises(ValueError, match="needs the misses"):
+        RbpfConfig(min_fit_ratio=0.5)

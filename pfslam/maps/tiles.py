@@ -402,6 +402,20 @@ def _known_points(x, y, yaw, bx, by, tables, i, hits, misses, x0, y0, inv, shift
         out[j] = found
 
 
+@numba.njit(cache=True)
+def _cell_fields(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift, out):  # pragma: no cover
+    # the field of map i in the cell each end point at (x, y, yaw) falls in (nearest cell, no interpolation)
+    mask = (1 << shift) - 1
+    rows = tables.shape[1] << shift
+    cols = tables.shape[2] << shift
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    for j in range(bx.shape[0]):
+        ci = int(math.floor((x + (c * bx[j] - s * by[j]) - x0) * inv))
+        ri = int(math.floor((y + (s * bx[j] + c * by[j]) - y0) * inv))
+        out[j] = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
+
+
 # --- the object --------------------------------------------------------------------------------------
 
 
@@ -714,6 +728,29 @@ class TiledMaps:
         out = np.zeros(len(bx), dtype=np.bool_)
         _known_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
                       self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.shift, out)
+        return out
+
+    def cell_fields(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> F64:
+        """The field ``−½ (min(d, d_max) / σ)²`` of map ``i`` in the cell each end point falls in at ``pose``.
+
+        Parameters
+        ----------
+        pose : (3,) array_like of float
+        points_body_m : (H, 2) array_like of float
+        i : int
+
+        Returns
+        -------
+        (H,) ndarray of float64
+            The floor where the map knows nothing.
+        """
+        p = np.asarray(pose, dtype=np.float64).reshape(3)
+        if not 0 <= i < self.n:
+            raise ValueError(f"TiledMaps.cell_fields: map {i} not in [0, {self.n})")
+        bx, by = self._points(points_body_m)
+        out = np.empty(len(bx), dtype=np.float64)
+        _cell_fields(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.field, self.x0_m,
+                     self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, out)
         return out
 
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
