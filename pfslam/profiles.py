@@ -77,18 +77,17 @@ BENCHMARK = SCANMATCH.with_({
 
 # the Rao-Blackwellized filter (issue 10): 30 particles, each matched against its own map (copy-on-write
 # tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of wall), selective
-# resampling below N/2, every scan's pose climbed on the final map at the end (rbpf.refine_final), and the
-# benchmark profile's hit ratio: cells hit in under 30 % of the scans that saw them leave the field.
+# resampling below N/2, every scan's pose climbed on the final map at the end (rbpf.refine_final), the
+# benchmark profile's hit ratio (cells hit in under 30 % of the scans that saw them leave the field), and
+# updates skipped whose scan fits no pose in the window (rbpf.min_fit_ratio: Intel's stale scans).
 # Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py):
-#   Intel 0.0277 / 0.715 / 0.0275   FR079 0.0566 / 0.0562 / 0.0561   MIT CSAIL 0.0328 / 0.0323 / 0.0326
-#   the hit ratio off: Intel 0.547 / 0.0247 / 0.0240, FR079 0.0643 / 0.0631 / 0.0631, MIT CSAIL 0.0301 /
-#   0.0297 / 0.0300 (better on two logs, but FR079 above benchmark's 0.061)
-# Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`;
-# but one Intel seed in three breaks at scans 9303-9305, where a scan and the odometry are out of step by one
-# (scan to scan they turn -30, +35, +5 deg; the odometry -31.8, +5.8, +37.0): the heading error is beyond
-# the window, goes into the maps, and no particle keeps the right one (pfslam.rbpf.ProposalConfig.
-# search_covers_turn, measured and left off). Its constants were chosen on these logs: each at
-# x0.5 / x2 in sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/.
+#   Intel 0.0287 / 0.0287 / 0.0276   FR079 0.0565 / 0.0562 / 0.0561   MIT CSAIL 0.0333 / 0.0329 / 0.0326
+#   without min_fit_ratio: Intel 0.0277 / 0.715 / 0.0275 (seed 1 broke at scans 9303-9305), FR079 0.0566 /
+#   0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel 0.547 / 0.0247 /
+#   0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061), MIT CSAIL 0.0301 / 0.0297 / 0.0300
+# Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
+# Not yet met: FR079 <= 0.055 (issue 10). Its constants were chosen on these logs: each at x0.5 / x2 in
+# sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/.
 RBPF = SlamConfig(
     particles=30,
     scan=ScanConfig(max_hit_range_m=15.0),
@@ -96,7 +95,7 @@ RBPF = SlamConfig(
     gating=GatingConfig(travel_m=0.2, turn_rad=0.1),
     resample=ResampleConfig(method="systematic", threshold=0.5),
     time_offset=TimeOffsetConfig(offset_s="auto"),
-    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3),
+    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3, min_fit_ratio=0.5),
 )
 
 # the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know. The lidar,
@@ -163,6 +162,7 @@ REASONS: dict[str, dict[str, str]] = {
         "time_offset.offset_s": "the odometry's time offset is estimated from a first pass over 600 scans",
         "rbpf.enabled": "every particle keeps and matches against its own map; weights from the end-point sensor model",
         "rbpf.min_hit_ratio": "cells hit in under 30 % of the scans that saw them (people walking by) leave each particle's field, as in the benchmark profile",
+        "rbpf.min_fit_ratio": "an update whose scan fits no pose in the window (most of its end points where the map knows something farther than 2σ from a wall: stale or out-of-step scans) is skipped, not written into the maps",
     },
 }
 REASONS["rbpf-thor"] = {
