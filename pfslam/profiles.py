@@ -86,7 +86,9 @@ BENCHMARK = SCANMATCH.with_({
 #   0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel 0.547 / 0.0247 /
 #   0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061), MIT CSAIL 0.0301 / 0.0297 / 0.0300
 # Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
-# Not yet met: FR079 <= 0.055 (issue 10). Its constants were chosen on these logs: each at x0.5 / x2 in
+# Not yet met: FR079 <= 0.055 (issue 10), and the particles do not earn their cost here: with 1 particle
+# (seed 0, sweeps/rbpf_particles.toml) Intel 0.0292, FR079 0.0556, MIT CSAIL 0.0332 at a third of the CPU;
+# before the skipping, 1 particle broke Intel (0.903). 30 are kept for logs that may need the diversity. Its constants were chosen on these logs: each at x0.5 / x2 in
 # sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/.
 RBPF = SlamConfig(
     particles=30,
