@@ -225,3 +225,20 @@ def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds
     assert steps == [False, False, True]
     with pytest.raises(ValueError, match="needs the misses"):
         RbpfConfig(min_fit_ratio=0.5)
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+def test_the_profile_closes_intel_through_its_stale_scans(freiburg_dir: Path) -> None:
+    # seed 1 broke (0.715 m) before the skipping of unfit scans (min_fit_ratio), at scans 9303-9305
+    from pfslam.eval.benchmark import load_log
+    from pfslam.eval.metrics import read_relations, relation_errors
+    from pfslam.profiles import PROFILES
+    from pfslam.slam import rbpf_config
+
+    log = load_log(freiburg_dir / "intel.orig.bag")
+    res = run_log(log, rbpf_config(PROFILES["rbpf"]), seed=1, odom_time_offset_s="auto")
+    err = relation_errors(log.stamps_s, res.pose, read_relations(freiburg_dir / "intel.relations")).summary()
+    assert err["relations_used"] == 2984
+    assert err["relations_trans_mean_m"] < 0.035  # measured 0.0287; GMapping here 0.057, LaMa 0.046
+    assert res.filter is not None and 0 < len(res.filter.skipped) < 100
