@@ -88,8 +88,11 @@ BENCHMARK = SCANMATCH.with_({
 # Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
 # Not yet met: FR079 <= 0.055 (issue 10), and the particles do not earn their cost here: with 1 particle
 # (seed 0, sweeps/rbpf_particles.toml) Intel 0.0292, FR079 0.0556, MIT CSAIL 0.0332 at a third of the CPU;
-# before the skipping, 1 particle broke Intel (0.903). 30 are kept for logs that may need the diversity. Its constants were chosen on these logs: each at x0.5 / x2 in
-# sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/.
+# before the skipping, 1 particle broke Intel (0.903). 30 are kept for logs that may need the diversity.
+# Intel is still fragile: 100 particles broke it on seed 0 (0.828 m; the cause not yet found). Its constants were chosen on these logs: each at x0.5 / x2 in
+# sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/: four settings
+# more than double an error there (window x0.5 and min_fit_ratio x2 on FR079, min_hit_ratio x2 and
+# correlation x0.5 on Intel), so the rule of issue 10 is not yet met.
 RBPF = SlamConfig(
     particles=30,
     scan=ScanConfig(max_hit_range_m=15.0),

@@ -48,7 +48,9 @@ odometry by one (9304: the scan has turned +35°, the odometry +5.8°, which it 
 pose in the window fits such a scan; written into the maps at a wrong heading, it leaves every
 particle on a corrupted map. ``RbpfConfig.min_fit_ratio`` skips the update instead (the odometry keeps
 adding up until a scan fits again): 30 particles, seeds 0 / 1 / 2, Intel 0.0287 / 0.0287 / 0.0276 m
-(without it 0.0277 / 0.715 / 0.0275), FR079 and MIT CSAIL within 2 % of their values without it.
+(without it 0.0277 / 0.715 / 0.0275), FR079 and MIT CSAIL within 2 % of their values without it. Not
+every break is gone: with 100 particles seed 0 broke (0.828 m; ``sweeps/results/rbpf_particles``), the
+cause not yet found.
 
 **Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
 through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
