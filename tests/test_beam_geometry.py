@@ -72,23 +72,24 @@ def test_interlaced_bag_round_trip(tmp_path: Path) -> None:
     assert back.info["repairs"]["ranges_nan"] == 0  # the shorter scans' padding is not a defect
 
 
-# On the first 500 scans: 0.0391 m (original) and 0.0383 m (interlaced). On the whole log the benchmark
-# profile is sensitive to any change of the scans (0.0462 m original; 0.0469 m with the even scans shifted,
-# 0.489 m with the odd ones, 0.607 m with only the odd scans' last beam dropped), so the whole log is no test
-# of the geometry; the per-scan path itself gives the original's poses bit for bit when the angles are equal.
+# The whole log with the default profile for planar logs (rbpf), seed 1: 0.0287 m (original) and 0.0291 m
+# (interlaced); seed 0: 0.0287 and 0.0284. (The one-particle benchmark profile is sensitive to any change
+# of the scans on the whole log: 0.0462 m original, 0.489 m with the odd scans shifted, so it was tested on
+# 500 scans only.) The per-scan path itself gives the original's poses bit for bit when the angles are equal.
 @pytest.mark.realdata
 @pytest.mark.slow
 def test_interlaced_intel_maps_as_well_as_the_original(freiburg_dir: Path, tmp_path: Path) -> None:
     from pfslam.eval.metrics import read_relations, relation_errors
+    from pfslam.runner import PLANAR_PROFILE
 
-    log = open_log(freiburg_dir / "intel.orig.bag").slice(0, 500)
+    log = open_log(freiburg_dir / "intel.orig.bag")
     copy = open_log(write_bag(interlaced(log), tmp_path / "intel-interlaced.bag"))
     assert copy.per_scan_angles and [g["beams"] for g in copy.info["geometries"]["kinds"]] == [180, 179]
     relations = read_relations(freiburg_dir / "intel.relations")
     errors = []
     for lg in (log, copy):
-        s = relation_errors(lg.stamps_s, run(lg, PROFILES["benchmark"]).pose, relations).summary()
-        assert s["relations_used"] > 30
+        s = relation_errors(lg.stamps_s, run(lg, PROFILES[PLANAR_PROFILE].with_(seed=1)).pose, relations).summary()
+        assert s["relations_used"] == 2984
         errors.append(s["relations_trans_mean_m"])
     assert errors[1] <= 1.1 * errors[0], errors
 
