@@ -734,10 +734,10 @@ class Rbpf:
         cfg = self.config
         if cfg.min_fit_ratio is None or self._skips_in_row >= cfg.max_skips:
             return False
-        known = self.maps.known(pose, pts, self.best)
+        known, field = self.maps.probe(pose, pts, self.best)
         if known.sum() < 10:  # too little seen to judge
             return False
-        fit = self.maps.cell_fields(pose, pts[known], self.best) > -2.0  # within 2σ of an occupied cell
+        fit = field[known] > -2.0  # within 2σ of an occupied cell
         return bool(fit.mean() < cfg.min_fit_ratio)
 
     def _window(self, turn_rad: float) -> tuple[F64 | None, float]:

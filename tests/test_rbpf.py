@@ -198,6 +198,10 @@ def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -
     pts = [[0.55, 0.05], [1.15, 0.05], [0.55, 0.15], [0.55, 0.35], [-0.55, 0.05]]
     assert maps.known([0.0, 0.0, 0.0], pts, 0).tolist() == [True, True, True, False, False]
     assert maps.known([0.0, 0.0, np.pi], pts, 0).tolist() == [False, False, False, False, True]  # turned round
+    known, field = maps.probe([0.0, 0.0, 0.0], pts, 0)  # one pass gives both, and the field in each point's cell
+    assert known.tolist() == [True, True, True, False, False]
+    assert field[1] == pytest.approx(-0.5 * (0.1 / 0.1) ** 2)  # one cell (0.1 m) from the hit, sigma 0.1 m
+    assert field[0] == field[4] == maps.floor  # far from the hit, and where nothing was seen
     with pytest.raises(ValueError, match="trace_misses"):
         RbpfConfig(sensor=SensorModelConfig(skip_unknown=True))
     RbpfConfig(trace_misses=True, sensor=SensorModelConfig(skip_unknown=True))

@@ -381,8 +381,9 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
 
 
 @numba.njit(cache=True)
-def _known_points(x, y, yaw, bx, by, tables, i, hits, misses, x0, y0, inv, shift, out):  # pragma: no cover
-    # whether each end point at (x, y, yaw) falls within one cell of a cell of map i that a beam reached
+def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, field, x0, y0, inv, floor, shift, known, fld):  # pragma: no cover
+    # for each end point at (x, y, yaw) on map i: known[j], whether it falls within one cell (3 x 3) of a
+    # cell that a beam reached, and fld[j], the field in its own cell (nearest cell, no interpolation)
     mask = (1 << shift) - 1
     rows = tables.shape[1] << shift
     cols = tables.shape[2] << shift
@@ -391,6 +392,7 @@ def _known_points(x, y, yaw, bx, by, tables, i, hits, misses, x0, y0, inv, shift
     for j in range(bx.shape[0]):
         ci = int(math.floor((x + (c * bx[j] - s * by[j]) - x0) * inv))
         ri = int(math.floor((y + (s * bx[j] + c * by[j]) - y0) * inv))
+        fld[j] = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
         found = False
         for r in range(ri - 1, ri + 2):
             for cc in range(ci - 1, ci + 2):
@@ -399,21 +401,7 @@ def _known_points(x, y, yaw, bx, by, tables, i, hits, misses, x0, y0, inv, shift
                 t = tables[i, r >> shift, cc >> shift]
                 if t >= 0 and (hits[t, r & mask, cc & mask] > 0 or misses[t, r & mask, cc & mask] > 0):
                     found = True
-        out[j] = found
-
-
-@numba.njit(cache=True)
-def _cell_fields(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift, out):  # pragma: no cover
-    # the field of map i in the cell each end point at (x, y, yaw) falls in (nearest cell, no interpolation)
-    mask = (1 << shift) - 1
-    rows = tables.shape[1] << shift
-    cols = tables.shape[2] << shift
-    c = math.cos(yaw)
-    s = math.sin(yaw)
-    for j in range(bx.shape[0]):
-        ci = int(math.floor((x + (c * bx[j] - s * by[j]) - x0) * inv))
-        ri = int(math.floor((y + (s * bx[j] + c * by[j]) - y0) * inv))
-        out[j] = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
+        known[j] = found
 
 
 # --- the object --------------------------------------------------------------------------------------
@@ -706,52 +694,37 @@ class TiledMaps:
                          1.0 / self.resolution_m, self.floor, self.shift, out)
         return out
 
+    def probe(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> tuple[NDArray[np.bool_], F64]:
+        """What map ``i`` knows where each end point falls at ``pose``, in one pass.
+
+        Parameters
+        ----------
+        pose : (3,) array_like of float
+        points_body_m : (H, 2) array_like of float
+        i : int
+
+        Returns
+        -------
+        known : (H,) ndarray of bool
+            Whether the point falls within one cell (3 × 3) of a cell that was hit or crossed by a beam; the
+            rest lie where the map knows nothing (it counts misses only where the writes trace them).
+        field : (H,) ndarray of float64
+            The field ``−½ (min(d, d_max) / σ)²`` in the point's cell (nearest cell); the floor where the
+            map knows nothing.
+        """
+        p = np.asarray(pose, dtype=np.float64).reshape(3)
+        if not 0 <= i < self.n:
+            raise ValueError(f"TiledMaps.probe: map {i} not in [0, {self.n})")
+        bx, by = self._points(points_body_m)
+        known = np.zeros(len(bx), dtype=np.bool_)
+        fld = np.empty(len(bx), dtype=np.float64)
+        _probe_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
+                      self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, known, fld)
+        return known, fld
+
     def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> NDArray[np.bool_]:
-        """Which end points, at ``pose`` on map ``i``, fall within one cell (3 × 3) of a cell that was hit
-        or crossed by a beam: the rest lie where the map knows nothing (it counts misses only where the
-        writes trace them).
-
-        Parameters
-        ----------
-        pose : (3,) array_like of float
-        points_body_m : (H, 2) array_like of float
-        i : int
-
-        Returns
-        -------
-        (H,) ndarray of bool
-        """
-        p = np.asarray(pose, dtype=np.float64).reshape(3)
-        if not 0 <= i < self.n:
-            raise ValueError(f"TiledMaps.known: map {i} not in [0, {self.n})")
-        bx, by = self._points(points_body_m)
-        out = np.zeros(len(bx), dtype=np.bool_)
-        _known_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
-                      self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.shift, out)
-        return out
-
-    def cell_fields(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> F64:
-        """The field ``−½ (min(d, d_max) / σ)²`` of map ``i`` in the cell each end point falls in at ``pose``.
-
-        Parameters
-        ----------
-        pose : (3,) array_like of float
-        points_body_m : (H, 2) array_like of float
-        i : int
-
-        Returns
-        -------
-        (H,) ndarray of float64
-            The floor where the map knows nothing.
-        """
-        p = np.asarray(pose, dtype=np.float64).reshape(3)
-        if not 0 <= i < self.n:
-            raise ValueError(f"TiledMaps.cell_fields: map {i} not in [0, {self.n})")
-        bx, by = self._points(points_body_m)
-        out = np.empty(len(bx), dtype=np.float64)
-        _cell_fields(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.field, self.x0_m,
-                     self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, out)
-        return out
+        """``(H,)`` bool: the ``known`` half of :meth:`probe`."""
+        return self.probe(pose, points_body_m, i)[0]
 
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
               n_halvings: int = 4, max_iters: int = 40) -> tuple[F64, F64]:
