@@ -177,6 +177,18 @@ class ProposalConfig:
         0.505 / 0.513 m against 0.0345): where the turn is real, the stretched window finds a wrong
         heading in the corridors. A window ±θ wide both ways (tried first) let a symmetric room pull Intel's
         seed 1 27° the other way at scan 11555.
+    climb_prior : bool
+        The climb goes up the posterior, not the likelihood: the score of the climb's points plus the
+        window's robust motion prior about each particle's prediction, weighted by the climb's points per
+        decorrelated point (``TiledMaps.climb(prior=...)``). Where the scan pins the pose down the score
+        dominates; where it does not (along a featureless corridor) the likelihood is flat and, without
+        the prior, any small bias (the end of the known wall) moves the pose; with it the odometry holds.
+        GMapping climbs the likelihood; Cartographer's matcher weighs translation and rotation against it.
+    climb_box : bool
+        No climb step takes a pose farther from where its climb started than the window's half-widths
+        (``search_xy_m`` in x and y, ``search_yaw_rad`` in heading): the window searches, the climb
+        refines. Unbounded, 40 steps of 0.02 rad can carry a particle 0.8 rad round, onto a scan that is
+        stale by that much.
     """
 
     mode: str = "optimum"
@@ -196,6 +208,8 @@ class ProposalConfig:
     gaussian_yaw_rad: float = 0.01
     odometry_outlier_rate: float = 0.01
     search_covers_turn: bool = False
+    climb_prior: bool = False
+    climb_box: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in ("optimum", "gaussian"):
@@ -717,8 +731,14 @@ class Rbpf:
             start = start.copy()
             start[take] += offsets[int(np.argmax(s))]
         t1 = time.perf_counter()
+        prior: dict[str, Any] = {}
+        if pc.climb_prior and len(weight_pts):
+            prior = dict(prior=pred, prior_sigma=sig, prior_weight=len(match_pts) / len(weight_pts),
+                         outlier_rate=pc.odometry_outlier_rate, volume=volume)
+        if pc.climb_box:
+            prior.update(box_xy_m=max(pc.search_xy_m, pc.climb_xy_step_m), box_yaw_rad=max(pc.search_yaw_rad, pc.climb_yaw_step_rad))
         opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
-                                 pc.climb_max_iters)
+                                 pc.climb_max_iters, **prior)
         t2 = time.perf_counter()
         tm["window_s"] += t1 - t0
         tm["climb_s"] += t2 - t1

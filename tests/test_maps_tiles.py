@@ -198,6 +198,42 @@ def test_free_tiles_are_recycled_and_stats() -> None:
         (m.stats().tiles_live * 8 * 8 * 12 + m.tables.nbytes) / 3)
 
 
+def test_the_climb_with_a_motion_prior_holds_the_odometry_where_the_scan_says_nothing() -> None:
+    # a corridor, walls at y = ±1 m for x in [-4, 4] (on cell centres): the scan pins y and the heading, not x
+    m = TiledMaps(1, resolution_m=0.05, tile_cells=16, sigma_m=0.05, max_dist_m=0.3, half_width_m=6.0)
+    xs = np.arange(-4.0, 4.0, 0.05) + 0.025
+    walls = np.r_[np.c_[xs, np.full_like(xs, 1.025)], np.c_[xs, np.full_like(xs, -0.975)]]
+    m.write(np.zeros((1, 3)), [0.0, 0.0], walls, walls)
+    scan = walls[np.abs(walls[:, 0]) < 2.5]  # seen from anywhere near x = 0, the same walls
+    start = np.array([[0.12, 0.04, 0.03]])  # 12 cm ahead of the odometry, 4 cm and 0.03 rad off the walls
+    pred = np.zeros((1, 3))
+    plain, ll_plain = m.climb(start, scan)
+    held, ll_held = m.climb(start, scan, prior=pred, prior_sigma=[0.04, 0.04, 0.02], prior_weight=1.0,
+                            outlier_rate=0.01, volume=0.5)
+    assert abs(plain[0, 1]) < 0.01 and abs(plain[0, 2]) < 0.005  # the likelihood alone finds the walls ...
+    assert plain[0, 0] == pytest.approx(0.12, abs=0.01)  # ... and leaves x wherever it started
+    assert abs(held[0, 1]) < 0.01 and abs(held[0, 2]) < 0.005
+    assert abs(held[0, 0]) < 0.02  # the prior brings x back to the odometry's
+    assert ll_held[0] == pytest.approx(ll_plain[0], abs=1.0)  # the score alone, the same on the walls
+    with pytest.raises(ValueError, match="prior_sigma"):
+        m.climb(start, scan, prior=pred)
+
+
+def test_a_boxed_climb_never_leaves_its_box() -> None:
+    # one wall at x = 1 m; a climb that starts 0.2 m and 0.15 rad off it goes all the way unbounded, and
+    # stops at the box's edge when the box is smaller than the way
+    m = TiledMaps(1, resolution_m=0.05, tile_cells=16, sigma_m=0.05, max_dist_m=0.3, half_width_m=4.0)
+    ys = np.arange(-2.0, 2.0, 0.05) + 0.025
+    wall = np.c_[np.full_like(ys, 1.025), ys]
+    m.write(np.zeros((1, 3)), [0.0, 0.0], wall, wall)
+    start = np.array([[-0.2, 0.0, 0.15]])
+    free, _ = m.climb(start, wall[np.abs(ys) < 1.0])
+    assert abs(free[0, 0]) < 0.01 and abs(free[0, 2]) < 0.01
+    boxed, _ = m.climb(start, wall[np.abs(ys) < 1.0], box_xy_m=0.1, box_yaw_rad=0.05)
+    assert np.all(np.abs(boxed[0] - start[0]) <= [0.1 + 1e-9, 0.1 + 1e-9, 0.05 + 1e-9])
+    assert boxed[0, 0] == pytest.approx(-0.1, abs=0.01) and boxed[0, 2] == pytest.approx(0.1, abs=0.01)
+
+
 def test_bad_arguments() -> None:
     with pytest.raises(ValueError):
         TiledMaps(2, tile_cells=24)

@@ -328,16 +328,41 @@ def _score_particles(poses, owner, bx, by, tables, field, x0, y0, inv, floor, sh
                         shift)
 
 
+@numba.njit(cache=True)
+def _log_prior(x, y, yaw, prior, i, inv_sigma, weight, log_eps_c, log_1m_eps):  # pragma: no cover - compiled
+    # weight * the robust motion prior of pose (x, y, yaw) about prior[i] (pfslam.rbpf.robust_motion_log_prior)
+    dx = x - prior[i, 0]
+    dy = y - prior[i, 1]
+    c = math.cos(prior[i, 2])
+    s = math.sin(prior[i, 2])
+    ex = (c * dx + s * dy) * inv_sigma[0]
+    ey = (-s * dx + c * dy) * inv_sigma[1]
+    ea = yaw - prior[i, 2]
+    ea = (ea - 2.0 * math.pi * math.floor((ea + math.pi) / (2.0 * math.pi))) * inv_sigma[2]
+    g = log_1m_eps - 0.5 * (ex * ex + ey * ey + ea * ea)
+    hi = max(g, log_eps_c)
+    return weight * (hi + math.log(math.exp(g - hi) + math.exp(log_eps_c - hi)))
+
+
 @numba.njit(cache=True, parallel=True)
 def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy_step, yaw_step, n_halvings,
-                     max_iters, out, ll):  # pragma: no cover - compiled
+                     max_iters, prior, inv_sigma, weight, log_eps_c, log_1m_eps, box_xy, box_yaw, out,
+                     ll):  # pragma: no cover - compiled
     # GMapping's hill climb (as pfslam.frontend.scanmatch.refine_poses), particle i on its own map; the
-    # particles in parallel (reads only), each on its own, so any thread count gives the same numbers
+    # particles in parallel (reads only), each on its own, so any thread count gives the same numbers.
+    # With weight > 0 it climbs the score plus weight * the robust motion prior about prior[i] (a posterior
+    # mode); ll is the score alone either way. box_xy, box_yaw > 0: no step leaves that far from the start.
     for i in numba.prange(poses.shape[0]):
         x = poses[i, 0]
         y = poses[i, 1]
         yaw = poses[i, 2]
-        best = _score(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift)
+        sx = x
+        sy = y
+        syw = yaw
+        sc = _score(x, y, yaw, bx, by, tables, i, field, x0, y0, inv, floor, shift)
+        best = sc
+        if weight > 0.0:
+            best = sc + _log_prior(x, y, yaw, prior, i, inv_sigma, weight, log_eps_c, log_1m_eps)
         sxy = xy_step
         syaw = yaw_step
         halvings = 0
@@ -345,13 +370,22 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
         while iters < max_iters:
             k_best = -1
             s_best = best
+            sc_best = sc
             for k in range(6):
                 dx = sxy if k == 0 else (-sxy if k == 1 else 0.0)
                 dy = sxy if k == 2 else (-sxy if k == 3 else 0.0)
                 da = syaw if k == 4 else (-syaw if k == 5 else 0.0)
-                s = _score(x + dx, y + dy, yaw + da, bx, by, tables, i, field, x0, y0, inv, floor, shift)
-                if s > s_best:
-                    s_best = s
+                if box_xy > 0.0 and (abs(x + dx - sx) > box_xy or abs(y + dy - sy) > box_xy):
+                    continue
+                if box_yaw > 0.0 and abs(yaw + da - syw) > box_yaw:
+                    continue
+                s_k = _score(x + dx, y + dy, yaw + da, bx, by, tables, i, field, x0, y0, inv, floor, shift)
+                o = s_k
+                if weight > 0.0:
+                    o = s_k + _log_prior(x + dx, y + dy, yaw + da, prior, i, inv_sigma, weight, log_eps_c, log_1m_eps)
+                if o > s_best:
+                    s_best = o
+                    sc_best = s_k
                     k_best = k
             if k_best < 0:
                 if halvings >= n_halvings:
@@ -374,10 +408,11 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
             else:
                 yaw = yaw - syaw
             best = s_best
+            sc = sc_best
         out[i, 0] = x
         out[i, 1] = y
         out[i, 2] = yaw
-        ll[i] = best
+        ll[i] = sc
 
 
 @numba.njit(cache=True)
@@ -727,21 +762,58 @@ class TiledMaps:
         return self.probe(pose, points_body_m, i)[0]
 
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
-              n_halvings: int = 4, max_iters: int = 40) -> tuple[F64, F64]:
+              n_halvings: int = 4, max_iters: int = 40, prior: ArrayLike | None = None,
+              prior_sigma: ArrayLike | None = None, prior_weight: float = 1.0, outlier_rate: float = 0.01,
+              volume: float = 1.0, box_xy_m: float = 0.0, box_yaw_rad: float = 0.0) -> tuple[F64, F64]:
         """GMapping's hill climb of every pose ``(N, 3)`` on its own map (as :func:`pfslam.frontend.scanmatch.refine_poses`).
+
+        Parameters
+        ----------
+        poses : (N, 3) array_like of float
+            Where each particle's climb starts.
+        points_body_m : (H, 2) array_like of float
+        xy_step_m, yaw_step_rad, n_halvings, max_iters
+            The climb: first steps, how often they halve, most steps.
+        prior : (N, 3) array_like of float, optional
+            Each particle's predicted pose. Given, the climb goes up the score plus ``prior_weight`` times the
+            robust motion prior about it (:func:`pfslam.rbpf.robust_motion_log_prior` with ``prior_sigma``,
+            ``outlier_rate``, ``volume``): a posterior mode, so that where the scan does not constrain the
+            pose (along a corridor) the odometry holds it. Without it, the likelihood's mode.
+        prior_sigma : (3,) array_like of float
+            Body-frame ``[σx_m, σy_m, σyaw_rad]``; needed with ``prior``.
+        prior_weight : float
+            Scales the prior against the score: the climb's points per point of the weights when the climb
+            scores more points than the sensor model counts as independent.
+        box_xy_m, box_yaw_rad : float
+            When positive, no step takes a pose farther than this from its start (each of x, y; the heading):
+            the climb refines within a box and cannot wander to a far mode. 0: unbounded.
 
         Returns
         -------
         poses : (N, 3) ndarray of float64
         log_likelihood : (N,) ndarray of float64
+            The score (without the prior) at each end.
         """
         p = np.ascontiguousarray(np.asarray(poses, dtype=np.float64).reshape(self.n, 3))
         bx, by = self._points(points_body_m)
         out = np.empty_like(p)
         ll = np.empty(self.n, dtype=np.float64)
+        if prior is None:
+            pr, inv_sg, w, log_eps_c, log_1m_eps = p, np.ones(3), 0.0, 0.0, 0.0
+        else:
+            if prior_sigma is None:
+                raise ValueError("TiledMaps.climb: a prior needs prior_sigma")
+            if not 0.0 < outlier_rate < 1.0 or volume <= 0 or prior_weight <= 0:
+                raise ValueError("TiledMaps.climb: outlier_rate in (0, 1), volume > 0 and prior_weight > 0 needed")
+            pr = np.ascontiguousarray(np.asarray(prior, dtype=np.float64).reshape(self.n, 3))
+            sg = np.maximum(np.asarray(prior_sigma, dtype=np.float64).reshape(3), 1e-9)
+            inv_sg, w = 1.0 / sg, float(prior_weight)
+            log_eps_c = math.log(outlier_rate) + 1.5 * math.log(2 * math.pi) + float(np.sum(np.log(sg))) - math.log(volume)
+            log_1m_eps = math.log1p(-outlier_rate)
         _climb_particles(p, bx, by, self.tables, self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m,
                          self.floor, self.shift, float(xy_step_m), float(yaw_step_rad), int(n_halvings),
-                         int(max_iters), out, ll)
+                         int(max_iters), pr, inv_sg, w, log_eps_c, log_1m_eps, float(box_xy_m), float(box_yaw_rad),
+                         out, ll)
         return out, ll
 
     def dense(self, i: int, layer: str = "hits", crop: bool = True) -> tuple[NDArray[np.generic], GridSpec]:
