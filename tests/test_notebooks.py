@@ -117,6 +117,8 @@ def test_changed_figure_is_caught_with_a_diff_image(reference_and_run: tuple[Pat
     assert len(problems) == 1 and "diff image:" in problems[0], problems
     diff = Path(problems[0].split("diff image: ")[1].rstrip(")"))
     assert diff.exists() and diff.suffix == ".png"
+    report.write_references(run, ref)  # taking this run for the reference leaves the diff image behind
+    assert sorted(p.name for p in ref.glob("*.png")) == ["curve.png"]
 
 
 def test_resized_missing_and_extra_figures_are_caught(reference_and_run: tuple[Path, Path]) -> None:

@@ -175,7 +175,8 @@ def write_references(run_dir: str | os.PathLike[str], reference_dir: str | os.Pa
         shutil.rmtree(ref)
     ref.mkdir(parents=True)
     for png in sorted((run / "figures").glob("*.png")):
-        shutil.copy2(png, ref / png.name)
+        if not png.stem.endswith("-failed-diff"):  # a comparison's diff image, not a figure
+            shutil.copy2(png, ref / png.name)
     metrics = load_metrics(run)
     if metrics:
         doc = {}
