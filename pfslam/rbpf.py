@@ -317,6 +317,15 @@ class RbpfConfig:
     max_skips : int
         The most updates in a row that ``min_fit_ratio`` may skip (a changed world must not stop the
         mapping).
+    fit_after_climb : bool
+        Judge ``min_fit_ratio`` at the heaviest particle's climbed pose, not at its best window pose. The
+        window's grid (0.1 m, 0.02 rad) is coarse against the ``2σ`` = 10 cm test: on Intel (5 particles,
+        seed 1) updates whose window pose fit 21–23 % of the points fit 96–97 % after the climb, and were
+        skipped for nothing; the stale scans fit 23–30 % either way. Off: measured, it moves the break
+        rather than removing it (Intel, climb boxed: 5 particles seed 1 0.445 → 0.0319 m, but 30
+        particles seed 0 0.0291 → 0.517 m, seed 1 0.0290 → 0.0285; FR079 and MIT CSAIL seed 0 within
+        0.001 m). Around scans 11437–11455 and 11573–11600 every pose fits 35–55 % of the points, so
+        whether an update there is taken turns on the threshold's last digit.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -337,6 +346,7 @@ class RbpfConfig:
     refine_final: bool = True
     min_fit_ratio: float | None = None
     max_skips: int = 5
+    fit_after_climb: bool = False
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -723,7 +733,7 @@ class Rbpf:
             s = self.maps.score(cand, weight_pts, owner=np.full(len(offsets), b))
             s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
                                             volume)  # the posterior, not the likelihood
-            if self._unfit(pts, cand[int(np.argmax(s))]):
+            if not self.config.fit_after_climb and self._unfit(pts, cand[int(np.argmax(s))]):
                 tm["window_s"] += time.perf_counter() - t0
                 return None
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
@@ -742,6 +752,8 @@ class Rbpf:
         t2 = time.perf_counter()
         tm["window_s"] += t1 - t0
         tm["climb_s"] += t2 - t1
+        if self.config.fit_after_climb and offsets is not None and self._unfit(pts, opt[self.best]):
+            return None
         if pc.mode == "optimum":
             lw: F64 = self.maps.score(opt, weight_pts)
         else:
