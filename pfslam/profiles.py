@@ -79,20 +79,20 @@ BENCHMARK = SCANMATCH.with_({
 # tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of wall), selective
 # resampling below N/2, every scan's pose climbed on the final map at the end (rbpf.refine_final), the
 # benchmark profile's hit ratio (cells hit in under 30 % of the scans that saw them leave the field), and
-# updates skipped whose scan fits no pose in the window (rbpf.min_fit_ratio: Intel's stale scans).
+# updates skipped whose scan fits no pose in the window (rbpf.min_fit_ratio: Intel's stale scans), and each
+# particle's climb kept inside the window's box about its start (rbpf.proposal.climb_box).
 # Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py):
-#   Intel 0.0287 / 0.0287 / 0.0276   FR079 0.0565 / 0.0562 / 0.0561   MIT CSAIL 0.0333 / 0.0329 / 0.0326
-#   without min_fit_ratio: Intel 0.0277 / 0.715 / 0.0275 (seed 1 broke at scans 9303-9305), FR079 0.0566 /
-#   0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel 0.547 / 0.0247 /
-#   0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061), MIT CSAIL 0.0301 / 0.0297 / 0.0300
+#   Intel 0.0291 / 0.0290 / 0.0282   FR079 0.0568 / 0.0558 / 0.0564   MIT CSAIL 0.0322 / 0.0327 / 0.0337
+#   the climb unbounded (before 2026-12-15): Intel 0.0287 / 0.0287 / 0.0276, FR079 0.0565 / 0.0562 /
+#   0.0561, MIT CSAIL 0.0333 / 0.0329 / 0.0326, and 100 particles broke Intel on seed 0 (0.828 m; boxed:
+#   0.0283): at the stale scan 11552 the cloud's climbs spread 0.34 rad in heading, some onto the stale
+#   scan's fit, and took the weight
+#   without min_fit_ratio (unbounded): Intel 0.0277 / 0.715 / 0.0275 (seed 1 broke at scans 9303-9305),
+#   FR079 0.0566 / 0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel
+#   0.547 / 0.0247 / 0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061)
 # Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
-# Not yet met: FR079 <= 0.055 (issue 10), and the particles do not earn their cost here: with 1 particle
-# (seed 0, sweeps/rbpf_particles.toml) Intel 0.0292, FR079 0.0556, MIT CSAIL 0.0332 at a third of the CPU;
-# before the skipping, 1 particle broke Intel (0.903). 30 are kept for logs that may need the diversity.
-# Intel is still fragile: 100 particles broke it on seed 0 (0.828 m; the cause not yet found). Its constants were chosen on these logs: each at x0.5 / x2 in
-# sweeps/rbpf_sensitivity.toml (whole logs, seed 0), results in sweeps/results/rbpf_sensitivity/: four settings
-# more than double an error there (window x0.5 and min_fit_ratio x2 on FR079, min_hit_ratio x2 and
-# correlation x0.5 on Intel), so the rule of issue 10 is not yet met.
+# Not yet met: FR079 <= 0.055 (issue 10). Particles 1 / 5 / 30 / 100 and each constant at x0.5 / x2:
+# sweeps/rbpf_particles.toml and sweeps/rbpf_sensitivity.toml, read in sweeps/results/*/README.md.
 RBPF = SlamConfig(
     particles=30,
     scan=ScanConfig(max_hit_range_m=15.0),
@@ -101,17 +101,23 @@ RBPF = SlamConfig(
     resample=ResampleConfig(method="systematic", threshold=0.5),
     time_offset=TimeOffsetConfig(offset_s="auto"),
     rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3, min_fit_ratio=0.5),
-)
+).with_({"rbpf.proposal.climb_box": True})
 
-# the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know. The lidar,
-# tilted down, meets the floor ~12 m ahead, so along a corridor every scan reaches a little past what the
-# map has seen, and end points there read the field's floor: moved back onto the known wall they scored
-# better, every update slid back 5-10 cm and data_4 came out 17 m off (dead reckoning 6.9 m). End points
-# where no beam has been are left out (rbpf.sensor.skip_unknown), which needs the misses traced. Not
-# enough: on data_4's first 5000 scans 1.36 -> 0.39 m final error, but whole, seeds 0-2, still 16.9 /
-# 14.1 / 18.4 m (heading within 1 deg throughout; the position stops advancing in the long corridors
-# after t = 325 s). Experimental, not a default.
-RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True})
+# the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know, and a climb
+# that keeps the odometry where the scan says nothing. The lidar, tilted down, meets the floor ~12 m
+# ahead, so along a corridor every scan reaches a little past what the map has seen, and end points there
+# read the field's floor: moved back onto the known wall they scored better, every update slid back 5-10 cm
+# and data_4 came out 17 m off (dead reckoning 6.9 m). End points where no beam has been are left out
+# (rbpf.sensor.skip_unknown, which needs the misses traced): on data_4's first 5000 scans 1.36 -> 0.39 m,
+# but whole, seeds 0-2, still 16.9 / 14.1 / 18.4 m, the position no longer advancing in the long
+# corridors. The climb then goes up the posterior, not the likelihood (rbpf.proposal.climb_prior): along
+# a corridor the scan fixes the heading and the distance to the walls, and the motion prior the rest.
+# data_4, simulator seed 0: first 15000 scans 1.32 -> 0.19 m, whole 16.9 -> 0.25 m (final pose 3 cm
+# off), in 116 s instead of ~1000 (a lost filter had kept opening tiles). On the planar logs the prior
+# costs: Intel seed 0 0.0287 -> 0.0341 m alone and broke it with the box (1.07 m), so `rbpf` climbs
+# the likelihood.
+RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
+                        "rbpf.proposal.climb_prior": True})
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
                                    "rbpf-thor": RBPF_THOR}
@@ -167,13 +173,15 @@ REASONS: dict[str, dict[str, str]] = {
         "time_offset.offset_s": "the odometry's time offset is estimated from a first pass over 600 scans",
         "rbpf.enabled": "every particle keeps and matches against its own map; weights from the end-point sensor model",
         "rbpf.min_hit_ratio": "cells hit in under 30 % of the scans that saw them (people walking by) leave each particle's field, as in the benchmark profile",
+        "rbpf.proposal.climb_box": "each particle's climb stays inside the window's box about its start: unbounded, particles climbed 0.3 rad round onto Intel's stale scans and 100 particles broke it",
         "rbpf.min_fit_ratio": "an update whose scan fits no pose in the window (most of its end points where the map knows something farther than 2σ from a wall: stale or out-of-step scans) is skipped, not written into the maps",
     },
 }
 REASONS["rbpf-thor"] = {
     **REASONS["rbpf"],
     "rbpf.trace_misses": "the tiles trace each beam's free cells, so the map knows where no beam has been",
-    "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back (experimental: data_4 still fails)",
+    "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
+    "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
 }
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
@@ -185,7 +193,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: end points where the map knows nothing left out (experimental)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: end points where the map knows nothing left out, the climb held by the odometry",
 }
 """One line per profile, for ``pfslam profiles``."""
 
