@@ -207,14 +207,17 @@ def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -
     RbpfConfig(trace_misses=True, sensor=SensorModelConfig(skip_unknown=True))
 
 
-def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds_up() -> None:
-    # a room's corner seen from inside, then the same corner 45° off (a stale scan): skipped, not written
+@pytest.mark.parametrize("fit_after_climb", [False, True])
+def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds_up(fit_after_climb: bool) -> None:
+    # a room's corner seen from inside, then the same corner 45° off (a stale scan): skipped, not written,
+    # whether it is judged at the window's best pose or after the (boxed) climb
     walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
              np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
     scan = np.concatenate(walls)
     c, s = math.cos(math.radians(45)), math.sin(math.radians(45))
     stale = scan @ np.array([[c, s], [-s, c]])
-    cfg = RbpfConfig(particles=4, trace_misses=True, min_fit_ratio=0.5, max_skips=2)
+    cfg = RbpfConfig(particles=4, trace_misses=True, min_fit_ratio=0.5, max_skips=2, fit_after_climb=fit_after_climb,
+                     proposal=ProposalConfig(climb_box=True))
     f = Rbpf(cfg, np.random.default_rng(0))
     assert f.update(scan, np.zeros(2), np.zeros(3)).updated
     step = f.update(stale, np.zeros(2), np.array([0.3, 0.0, 0.0]))
