@@ -323,8 +323,8 @@ class RbpfConfig:
         seed 1) updates whose window pose fit 21–23 % of the points fit 96–97 % after the climb, and were
         skipped for nothing; the stale scans fit 23–30 % either way. Off: measured, it moves the break
         rather than removing it (Intel, climb boxed: 5 particles seed 1 0.445 → 0.0319 m, but 30
-        particles seed 0 0.0291 → 0.517 m, seed 1 0.0290 → 0.0285; FR079 and MIT CSAIL seed 0 within
-        0.001 m). Around scans 11437–11455 and 11573–11600 every pose fits 35–55 % of the points, so
+        particles seed 0 0.0291 → 0.517 m, seed 1 0.0290 → 0.0285, seed 2 0.0282 → 0.0279; FR079 and
+        MIT CSAIL seed 0 within 0.001 m). Around scans 11437–11455 and 11573–11600 every pose fits 35–55 % of the points, so
         whether an update there is taken turns on the threshold's last digit.
     sensor : SensorModelConfig
     proposal : ProposalConfig
