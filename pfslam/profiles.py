@@ -115,7 +115,9 @@ RBPF = SlamConfig(
 # data_4, simulator seed 0: first 15000 scans 1.32 -> 0.19 m, whole 16.9 -> 0.25 m (final pose 3 cm
 # off), in 116 s instead of ~1000 (a lost filter had kept opening tiles). On the planar logs the prior
 # costs: Intel seed 0 0.0287 -> 0.0341 m alone and broke it with the box (1.07 m), so `rbpf` climbs
-# the likelihood.
+# the likelihood. All five sets x simulator seeds 0-2 (sweeps/results/rbpf_thor/): data_2 and two of
+# data_3's seeds meet issue 10's 0.05 m; data_0 (1.2-1.4 m: its long corridors come out short), data_1
+# (0.34-0.65) and data_4 (0.25 / 0.34 / 1.47, target 0.15) do not. Experimental, not a default.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True})
 
@@ -193,7 +195,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: end points where the map knows nothing left out, the climb held by the odometry",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, the climb held by the odometry (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 
