@@ -324,8 +324,8 @@ class RbpfConfig:
         skipped for nothing; the stale scans fit 23–30 % either way. Off: measured, it moves the break
         rather than removing it (Intel, climb boxed: 5 particles seed 1 0.445 → 0.0319 m, but 30
         particles seed 0 0.0291 → 0.517 m, seed 1 0.0290 → 0.0285, seed 2 0.0282 → 0.0279; FR079 and
-        MIT CSAIL seed 0 within 0.001 m). Around scans 11437–11455 and 11573–11600 every pose fits 35–55 % of the points, so
-        whether an update there is taken turns on the threshold's last digit.
+        MIT CSAIL seed 0 within 0.001 m). Around scans 11437–11455 and 11573–11600 every pose fits 35–55 %
+        of the points, so whether an update there is taken turns on the threshold's last digit.
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -741,14 +741,15 @@ class Rbpf:
             start = start.copy()
             start[take] += offsets[int(np.argmax(s))]
         t1 = time.perf_counter()
-        prior: dict[str, Any] = {}
+        climb_kw: dict[str, Any] = {}  # the climb's prior and box (ProposalConfig.climb_prior, climb_box)
         if pc.climb_prior and len(weight_pts):
-            prior = dict(prior=pred, prior_sigma=sig, prior_weight=len(match_pts) / len(weight_pts),
-                         outlier_rate=pc.odometry_outlier_rate, volume=volume)
+            climb_kw.update(prior=pred, prior_sigma=sig, prior_weight=len(match_pts) / len(weight_pts),
+                            outlier_rate=pc.odometry_outlier_rate, volume=volume)
         if pc.climb_box:
-            prior.update(box_xy_m=max(pc.search_xy_m, pc.climb_xy_step_m), box_yaw_rad=max(pc.search_yaw_rad, pc.climb_yaw_step_rad))
+            climb_kw.update(box_xy_m=max(pc.search_xy_m, pc.climb_xy_step_m),
+                            box_yaw_rad=max(pc.search_yaw_rad, pc.climb_yaw_step_rad))
         opt, _ = self.maps.climb(start, match_pts, pc.climb_xy_step_m, pc.climb_yaw_step_rad, pc.climb_halvings,
-                                 pc.climb_max_iters, **prior)
+                                 pc.climb_max_iters, **climb_kw)
         t2 = time.perf_counter()
         tm["window_s"] += t1 - t0
         tm["climb_s"] += t2 - t1
