@@ -74,7 +74,7 @@ from .geometry import se2_compose, se2_relative
 from .grid import GridSpec
 from .likelihood import normalise_log_weights, weights_from_log
 from .logs.log import ScanLog
-from .maps.tiles import TiledMaps, TileStats
+from .maps.tiles import TiledMaps, TileStats, robust_prior_log_terms
 from .resample import RESAMPLERS
 
 F64 = NDArray[np.float64]
@@ -449,10 +449,8 @@ def robust_motion_log_prior(error_body: ArrayLike, sigma: ArrayLike, outlier_rat
     >>> bool(p[0] > p[1] > p[2]), round(float(p[1]), 2), round(float(p[2]), 1)   # 5 m: capped
     (True, -2.01, -11.2)
     """
-    sg = np.maximum(np.asarray(sigma, dtype=np.float64).reshape(3), 1e-9)
-    g = motion_log_prior(error_body, sg)
-    log_c = 1.5 * math.log(2 * math.pi) + float(np.sum(np.log(sg))) - math.log(volume)
-    out: F64 = np.logaddexp(math.log1p(-outlier_rate) + g, math.log(outlier_rate) + log_c)
+    log_1m_eps, log_eps_c = robust_prior_log_terms(sigma, outlier_rate, volume)
+    out: F64 = np.logaddexp(log_1m_eps + motion_log_prior(error_body, sigma), log_eps_c)
     return out
 
 

@@ -328,6 +328,15 @@ def _score_particles(poses, owner, bx, by, tables, field, x0, y0, inv, floor, sh
                         shift)
 
 
+def robust_prior_log_terms(sigma: ArrayLike, outlier_rate: float, volume: float) -> tuple[float, float]:
+    """``(log(1 − ε), log(ε · c))`` of the robust motion prior (:func:`pfslam.rbpf.robust_motion_log_prior`):
+    ``c = (2π)^{3/2} σ_x σ_y σ_yaw / volume``, the uniform density relative to the Gaussian's peak; ``σ``
+    floored at 1e-9."""
+    sg = np.maximum(np.asarray(sigma, dtype=np.float64).reshape(3), 1e-9)
+    log_c = 1.5 * math.log(2 * math.pi) + float(np.sum(np.log(sg))) - math.log(volume)
+    return math.log1p(-outlier_rate), math.log(outlier_rate) + log_c
+
+
 @numba.njit(cache=True)
 def _log_prior(x, y, yaw, prior, i, inv_sigma, weight, log_eps_c, log_1m_eps):  # pragma: no cover - compiled
     # weight * the robust motion prior of pose (x, y, yaw) about prior[i] (pfslam.rbpf.robust_motion_log_prior)
@@ -806,10 +815,9 @@ class TiledMaps:
             if not 0.0 < outlier_rate < 1.0 or volume <= 0 or prior_weight <= 0:
                 raise ValueError("TiledMaps.climb: outlier_rate in (0, 1), volume > 0 and prior_weight > 0 needed")
             pr = np.ascontiguousarray(np.asarray(prior, dtype=np.float64).reshape(self.n, 3))
-            sg = np.maximum(np.asarray(prior_sigma, dtype=np.float64).reshape(3), 1e-9)
-            inv_sg, w = 1.0 / sg, float(prior_weight)
-            log_eps_c = math.log(outlier_rate) + 1.5 * math.log(2 * math.pi) + float(np.sum(np.log(sg))) - math.log(volume)
-            log_1m_eps = math.log1p(-outlier_rate)
+            inv_sg = 1.0 / np.maximum(np.asarray(prior_sigma, dtype=np.float64).reshape(3), 1e-9)
+            w = float(prior_weight)
+            log_1m_eps, log_eps_c = robust_prior_log_terms(prior_sigma, outlier_rate, volume)
         _climb_particles(p, bx, by, self.tables, self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m,
                          self.floor, self.shift, float(xy_step_m), float(yaw_step_rad), int(n_halvings),
                          int(max_iters), pr, inv_sg, w, log_eps_c, log_1m_eps, float(box_xy_m), float(box_yaw_rad),
