@@ -114,14 +114,41 @@ _MAP_IMAGES: weakref.WeakKeyDictionary[AxesImage, dict[str, Any]] = weakref.Weak
 
 def _map_values(lo: np.ndarray, style: dict[str, Any]) -> np.ndarray:
     k = int(style["thicken_cells"])
+    pool = int(style.get("pool_cells", 1))
     if style["style"] == "study":
         img = logodds_image(lo)
+        if pool > 1:
+            img = _pool_blocks(img, pool, np.max, fill=0.5)  # white walls win a block
         if k > 0:
             from scipy import ndimage
 
             img = ndimage.grey_dilation(img, size=(2 * k + 1, 2 * k + 1))  # white walls thickened
         return img
+    if pool > 1:  # classify, keep each block's strongest evidence (occupied, then free), then thicken
+        code = np.zeros(lo.shape, dtype=np.uint8)  # 0 unknown, 1 free, 2 occupied
+        code[lo < style["free_below"]] = 1
+        code[lo > style["occupied_above"]] = 2
+        code = _pool_blocks(code, pool, np.max, fill=0)
+        return occupancy_image(np.array([0.0, -1.0, 1.0], dtype=np.float32)[code], 0.5, -0.5, k)
     return occupancy_image(lo, style["occupied_above"], style["free_below"], k)
+
+
+def _pool_blocks(img: np.ndarray, f: int, reduce: Any, fill: float) -> np.ndarray:
+    """``img`` (R, C) reduced over ``f × f`` blocks from its first cell (padded with ``fill`` at the far
+    edges): shape ``(ceil(R / f), ceil(C / f))``."""
+    r, c = img.shape
+    rp, cp = -(-r // f) * f, -(-c // f) * f
+    if (rp, cp) != (r, c):
+        pad = np.full((rp, cp), fill, dtype=img.dtype)
+        pad[:r, :c] = img
+        img = pad
+    return reduce(img.reshape(rp // f, f, cp // f, f), axis=(1, 3))
+
+
+def _map_extent(grid: GridSpec, shape: tuple[int, int], pool: int) -> tuple[float, float, float, float]:
+    """Extent of a map image of ``shape`` pooled by ``pool`` from ``grid`` (the padding past its far edges)."""
+    x0, _, y0, _ = grid.extent
+    return (x0, x0 + shape[1] * pool * grid.resolution_m, y0, y0 + shape[0] * pool * grid.resolution_m)
 
 
 def holds_map(fig: Figure) -> bool:
@@ -130,8 +157,10 @@ def holds_map(fig: Figure) -> bool:
 
 
 def _map_resolution(fig: Figure, ax: Axes, view_w_m: float, view_h_m: float, resolution_m: float,
-                    min_width_px: float = MAP_MIN_WIDTH_PX) -> int:
-    """Raise ``fig``'s dpi so that the map is wide enough; return how many cells walls are thickened by."""
+                    min_width_px: float = MAP_MIN_WIDTH_PX) -> tuple[int, int]:
+    """Raise ``fig``'s dpi so that the map is wide enough; return how many cells each image pixel pools
+    (cells smaller than a pixel are pooled before drawing, not left to the renderer, which would hold
+    several full-size copies of a large map) and how many pooled cells walls are thickened by."""
     fig_w_in, fig_h_in = fig.get_size_inches()
     pos = ax.get_position()
     ax_w_in, ax_h_in = pos.width * fig_w_in, pos.height * fig_h_in
@@ -143,7 +172,9 @@ def _map_resolution(fig: Figure, ax: Axes, view_w_m: float, view_h_m: float, res
     if dpi > fig.dpi:
         fig.set_dpi(dpi)
     px_per_cell = map_w_in * dpi / cells
-    return 0 if px_per_cell >= MAP_WALL_PX else int(np.ceil((MAP_WALL_PX / px_per_cell - 1.0) / 2.0))
+    pool = max(1, int(np.floor(1.0 / px_per_cell)))
+    px_per_cell *= pool
+    return pool, 0 if px_per_cell >= MAP_WALL_PX else int(np.ceil((MAP_WALL_PX / px_per_cell - 1.0) / 2.0))
 
 
 def plot_slam_map(
@@ -211,7 +242,11 @@ def plot_slam_map(
     fig, ax = _axes(ax)
     x0, x1, y0, y1 = grid.extent
     if crop_margin_m is not None:
-        xy = [grid.cell_to_world(np.argwhere(lo != 0))]
+        seen = lo != 0
+        rows, cols = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
+        del seen  # the bounding box of the seen cells, without listing them (a large map has millions)
+        corners = np.array([[rows[0], cols[0]], [rows[-1], cols[-1]]]) if len(rows) else np.empty((0, 2), dtype=int)
+        xy = [grid.cell_to_world(corners)]
         xy += [np.asarray(p, dtype=np.float64)[:, :2] for p in (track, dead_reckoning, truth) if p is not None]
         pts = np.concatenate(xy)
         if len(pts):
@@ -222,10 +257,12 @@ def plot_slam_map(
         x0, x1, y0, y1 = (float(v) for v in view_m)
         if not (x1 > x0 and y1 > y0):
             raise ValueError(f"view_m must be (x_min, x_max, y_min, y_max) with max > min, got {view_m}")
-    thicken = _map_resolution(fig, ax, x1 - x0, y1 - y0, grid.resolution_m, min_width_px)
-    look = {"style": style, "occupied_above": occupied_above, "free_below": free_below, "thicken_cells": thicken}
-    image = ax.imshow(_map_values(lo, look), origin="lower", extent=grid.extent, cmap="gray", vmin=0.0, vmax=1.0,
-                      interpolation="nearest")
+    pool, thicken = _map_resolution(fig, ax, x1 - x0, y1 - y0, grid.resolution_m, min_width_px)
+    look = {"style": style, "occupied_above": occupied_above, "free_below": free_below, "thicken_cells": thicken,
+            "pool_cells": pool}
+    values = _map_values(lo, look)
+    image = ax.imshow(values, origin="lower", extent=_map_extent(grid, values.shape, pool), cmap="gray", vmin=0.0,
+                      vmax=1.0, interpolation="nearest")
     _MAP_IMAGES[image] = look
     for path, colour, label, line in (
         (truth, TRUTH_COLOUR, "ground truth", "-"),
@@ -264,8 +301,10 @@ def update_slam_map(ax: Axes, logodds: ArrayLike, grid: GridSpec) -> AxesImage:
     if lo.shape != grid.shape:
         raise ValueError(f"logodds has shape {lo.shape}, but its grid is {grid.shape}")
     image = images[0]
-    image.set_data(_map_values(lo, _MAP_IMAGES[image]))
-    image.set_extent(grid.extent)
+    look = _MAP_IMAGES[image]
+    values = _map_values(lo, look)
+    image.set_data(values)
+    image.set_extent(_map_extent(grid, values.shape, int(look.get("pool_cells", 1))))
     return image
 
 

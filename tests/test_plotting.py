@@ -103,6 +103,29 @@ def test_a_large_map_is_thickened_for_display_and_a_small_one_upscaled(tmp_path)
     assert {0, 254} <= values
 
 
+def test_a_map_of_many_more_cells_than_pixels_is_pooled_before_drawing(tmp_path):
+    """A 240 m map (MIT Killian's size) is pooled to about a cell per pixel before matplotlib sees it:
+    the image handed to imshow is small, a one-cell wall still shows, and free and unknown keep their
+    colours; the pooled image's extent covers the grid."""
+    big = GridSpec(0.05, 0.0, 0.0, 4800, 4600)
+    lo = np.zeros(big.shape, dtype=np.float32)
+    lo[:, :2300] = -5.0  # the left half free, the right half unknown
+    lo[2400, :2300] = 5.0  # a one-cell wall at y = 120 m across the free half
+    fig = plot_slam_map(lo, big, crop_margin_m=None)
+    (image,) = fig.axes[0].get_images()
+    shown = np.asarray(image.get_array())
+    assert shown.size * 8 < lo.size, "pooled: several cells a pixel"
+    x0, x1, y0, y1 = image.get_extent()
+    assert (x0, y0) == (0.0, 0.0) and x1 >= 230.0 and y1 >= 240.0
+    png, fig = _saved_map(tmp_path, lo, big, crop_margin_m=None)
+    assert _pixel(png, fig, (50.0, 60.0)).min() >= 250  # free: white
+    assert abs(int(_pixel(png, fig, (180.0, 60.0))[0]) - 205) <= 2  # unknown: gray
+    ax = fig.axes[0]
+    (x, y0_px), (_, y1_px) = ax.transData.transform([(50.0, 115.0), (50.0, 125.0)])
+    col = png[int(round(png.shape[0] - y1_px)) : int(round(png.shape[0] - y0_px)), int(round(x)), 0]
+    assert int((col <= 5).sum()) >= 3, "the one-cell wall is at least 3 px thick"
+
+
 def test_update_slam_map_redraws_an_animation_frame():
     grid = GridSpec(1.0, 0.0, 0.0, 2, 2)
     fig = plot_slam_map(np.zeros(grid.shape), grid)
