@@ -185,7 +185,10 @@ def test_growth_keeps_every_cell_in_place() -> None:
 
 
 def test_free_tiles_are_recycled_and_stats() -> None:
-    m = TiledMaps(3, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0)
+    # one map after the other: the last holder of a shared tile writes it in place (written at once, every
+    # holder copies it, and the pool grows by the tiles shared; the test below checks that path)
+    m = TiledMaps(3, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0,
+                  parallel_writes=False)
     pts = np.array([[0.3, 0.3], [-0.5, 0.4]])
     m.write(np.zeros((3, 3)), [0.05, 0.05], pts, pts)
     high = m.stats().tiles_high
@@ -328,3 +331,40 @@ def test_per_scan_counts_are_those_of_hitmisscounts() -> None:
         assert np.array_equal(m.dense(i, "hits", crop=False)[0], ref.hits)
         assert np.array_equal(m.dense(i, "misses", crop=False)[0], ref.misses)
     assert per_beam.dense(0, "misses", crop=False)[0].sum() > ref.misses.sum()  # per beam counts more
+
+
+@pytest.mark.parametrize("per_scan", [False, True])
+def test_parallel_writes_give_the_cells_of_one_map_after_the_other(per_scan: bool) -> None:
+    # the maps of a scan written at once (each from its own slots, shared tiles copied by every writer)
+    # hold the same cells as written one after the other, on one thread or all; only tile ids differ
+    import numba
+
+    def run(parallel: bool, threads: int) -> TiledMaps:
+        rng = np.random.default_rng(11)
+        n = 6
+        m = TiledMaps(n, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.3, half_width_m=2.0, grow_m=1.0,
+                      min_hit_ratio=0.3, miss_margin_cells=1, per_scan=per_scan, parallel_writes=parallel)
+        ang = np.linspace(-np.pi, np.pi, 90, endpoint=False)
+        poses = np.zeros((n, 3))
+        old = numba.get_num_threads()
+        numba.set_num_threads(threads)
+        try:
+            for step in range(25):
+                r = 1.0 + 2.5 * rng.random(90)
+                pts = np.c_[r * np.cos(ang), r * np.sin(ang)]
+                poses = poses + rng.normal(0.0, [0.05, 0.05, 0.05], size=(n, 3)) + [0.1, 0.0, 0.0]
+                m.write(poses, [0.05, 0.0], pts, pts[r < 3.0])
+                if step % 4 == 1:
+                    m.resample(rng.integers(0, n, n))
+                check_refcounts(m)
+        finally:
+            numba.set_num_threads(old)
+        return m
+
+    serial = run(False, 1)
+    for parallel in (run(True, 1), run(True, numba.config.NUMBA_NUM_THREADS)):
+        assert parallel.grid == serial.grid
+        for i in range(serial.n):
+            for layer in ("hits", "misses", "field"):
+                assert np.array_equal(parallel.dense(i, layer, crop=False)[0], serial.dense(i, layer, crop=False)[0])
+        assert parallel.stats().tiles_live == serial.stats().tiles_live

@@ -89,13 +89,18 @@ def splat_offsets(resolution_m: float, sigma_m: float, max_dist_m: float) -> tup
 
 @numba.njit(cache=True)
 def _alloc(refcount, free, state):  # pragma: no cover - compiled
-    # state = [n_free, high, copies, fresh]: pop a recycled tile, else take the next never-used slot
+    # state = [n_free, high, copies, fresh]: pop a recycled tile, else take the next never-used slot.
+    # A parallel write gives each map its own slots instead (state[1] = -1: no never-used slot to take);
+    # past them it marks the overflow (-2) and returns the sentinel after its slots, which nobody reads
     if state[0] > 0:
         state[0] -= 1
         t = free[state[0]]
-    else:
+    elif state[1] >= 0:
         t = state[1]
         state[1] += 1
+    else:
+        state[1] = -2
+        return free[free.shape[0] - 1]
     refcount[t] = 1
     return t
 
@@ -118,7 +123,8 @@ def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, sta
         hits[n, :, :] = hits[t, :, :]
         misses[n, :, :] = misses[t, :, :]
         stamp[n, :, :] = stamp[t, :, :]
-        refcount[t] -= 1
+        if state[1] >= 0:  # serial: the source loses a holder now (a parallel write recounts after)
+            refcount[t] -= 1
         tables[i, tr, tc] = n
         t = n
     return t
@@ -204,65 +210,120 @@ def _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor
 
 
 @numba.njit(cache=True)
-def _write(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
-           hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover - compiled
-    # scan >= 0 (per scan): the hits first, stamped, then the misses, a cell at most one per scan and
-    # none where it was hit in this scan (as HitMissCounts); scan < 0 (per beam): misses, then hits
+def _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, r0, c0, end_r, end_c, hit_r,
+               hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover - compiled
+    # one scan into map i from the lidar's cell (r0, c0). scan >= 0 (per scan): the hits first, stamped,
+    # then the misses, a cell at most one per scan and none where it was hit in this scan (as
+    # HitMissCounts); scan < 0 (per beam): misses, then hits
     _, n_tr, n_tc = tables.shape
     mask = (1 << shift) - 1
     rows = n_tr << shift
     cols = n_tc << shift
+    if scan >= 0:
+        _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r, hit_c, sp_dr,
+                    sp_dc, sp_val, ratio, scan)
+    ltr = -1
+    ltc = -1
+    lt = -1
+    for v in range(end_r.shape[0]):  # misses along each beam, its end cell excluded (Bresenham)
+        r1 = end_r[v]
+        c1 = end_c[v]
+        dr = abs(r1 - r0)
+        dc = abs(c1 - c0)
+        sr = 1 if r1 > r0 else -1
+        sc = 1 if c1 > c0 else -1
+        err = dc - dr
+        r = r0
+        c = c0
+        while r != r1 or c != c1:
+            near = abs(r - r1) <= margin and abs(c - c1) <= margin
+            if not near and 0 <= r < rows and 0 <= c < cols:
+                tr = r >> shift
+                tc = c >> shift
+                if tr != ltr or tc != ltc:
+                    lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor)
+                    ltr = tr
+                    ltc = tc
+                m = misses[lt, r & mask, c & mask]
+                fresh = True
+                if scan >= 0:
+                    fresh = stamp[lt, r & mask, c & mask] != scan
+                    stamp[lt, r & mask, c & mask] = scan
+                if fresh and m < 65535:
+                    misses[lt, r & mask, c & mask] = m + 1
+                    h0 = np.int64(hits[lt, r & mask, c & mask])
+                    if ratio > 0 and h0 > 0 and _occupied(h0, np.int64(m), ratio) and not _occupied(
+                            h0, np.int64(m) + 1, ratio):  # seen through often enough: forgotten
+                        _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor, shift, r, c,
+                                 sp_dr, sp_dc, sp_val, ratio)
+            e2 = 2 * err
+            if e2 > -dr:
+                err -= dr
+                c += sc
+            if e2 < dc:
+                err += dc
+                r += sr
+    if scan < 0:
+        _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r, hit_c, sp_dr,
+                    sp_dc, sp_val, ratio, scan)
+
+
+@numba.njit(cache=True)
+def _write(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
+           hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover - compiled
+    # map owner[k] at pose k, one after the other, allocating from the shared pool
     for k in range(owner.shape[0]):
-        i = owner[k]
-        if scan >= 0:
-            _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r[k],
-                        hit_c[k], sp_dr, sp_dc, sp_val, ratio, scan)
+        _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, owner[k], origin_rc[k, 0],
+                   origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k], sp_dr, sp_dc, sp_val, ratio, margin, scan)
+
+
+@numba.njit(cache=True, parallel=True)
+def _write_parallel(tables, field, hits, misses, stamp, refcount, slots, bounds, pstate, floor, shift, owner, origin_rc,
+                    end_r, end_c, hit_r, hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover
+    # the maps at once: map owner[k] allocates only from its own slots, slots[bounds[k]:bounds[k + 1]] (the
+    # last one a sentinel), with its own state pstate[k]; a shared tile is copied by every map that
+    # writes it and never written in place, and nobody's reference count is lowered (recounted after)
+    for k in numba.prange(owner.shape[0]):
+        _write_one(tables, field, hits, misses, stamp, refcount, slots[bounds[k] : bounds[k + 1]], pstate[k], floor,
+                   shift, owner[k], origin_rc[k, 0], origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k], sp_dr,
+                   sp_dc, sp_val, ratio, margin, scan)
+
+
+@numba.njit(cache=True, parallel=True)
+def _mark_tiles(origin_rc, end_r, end_c, hit_r, hit_c, shift, n_tr, n_tc, step, reach, mark):  # pragma: no cover
+    # mark[k, tr, tc] = 1 for every tile that writing pose k may touch: each beam sampled every `step`
+    # cells from the lidar's cell to its end, each hit, each with a box of `reach` cells about it (which
+    # covers the Bresenham cells between samples and the field's discs about them)
+    rows = n_tr << shift
+    cols = n_tc << shift
+    for k in numba.prange(origin_rc.shape[0]):
         r0 = origin_rc[k, 0]
         c0 = origin_rc[k, 1]
-        ltr = -1
-        ltc = -1
-        lt = -1
-        for v in range(end_r.shape[1]):  # misses along each beam, its end cell excluded (Bresenham)
-            r1 = end_r[k, v]
-            c1 = end_c[k, v]
-            dr = abs(r1 - r0)
-            dc = abs(c1 - c0)
-            sr = 1 if r1 > r0 else -1
-            sc = 1 if c1 > c0 else -1
-            err = dc - dr
-            r = r0
-            c = c0
-            while r != r1 or c != c1:
-                near = abs(r - r1) <= margin and abs(c - c1) <= margin
-                if not near and 0 <= r < rows and 0 <= c < cols:
-                    tr = r >> shift
-                    tc = c >> shift
-                    if tr != ltr or tc != ltc:
-                        lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor)
-                        ltr = tr
-                        ltc = tc
-                    m = misses[lt, r & mask, c & mask]
-                    fresh = True
-                    if scan >= 0:
-                        fresh = stamp[lt, r & mask, c & mask] != scan
-                        stamp[lt, r & mask, c & mask] = scan
-                    if fresh and m < 65535:
-                        misses[lt, r & mask, c & mask] = m + 1
-                        h0 = np.int64(hits[lt, r & mask, c & mask])
-                        if ratio > 0 and h0 > 0 and _occupied(h0, np.int64(m), ratio) and not _occupied(
-                                h0, np.int64(m) + 1, ratio):  # seen through often enough: forgotten
-                            _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor, shift, r, c,
-                                     sp_dr, sp_dc, sp_val, ratio)
-                e2 = 2 * err
-                if e2 > -dr:
-                    err -= dr
-                    c += sc
-                if e2 < dc:
-                    err += dc
-                    r += sr
-        if scan < 0:
-            _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r[k],
-                        hit_c[k], sp_dr, sp_dc, sp_val, ratio, scan)
+        for v in range(end_r.shape[1] + hit_r.shape[1]):
+            if v < end_r.shape[1]:
+                r1 = end_r[k, v]
+                c1 = end_c[k, v]
+                n = max(abs(r1 - r0), abs(c1 - c0)) // step + 1
+                ra = r0
+                ca = c0
+            else:
+                r1 = hit_r[k, v - end_r.shape[1]]
+                c1 = hit_c[k, v - end_r.shape[1]]
+                n = 0
+                ra = r1
+                ca = c1
+            for j in range(n + 1):
+                r = ra + ((r1 - ra) * j) // max(n, 1)
+                c = ca + ((c1 - ca) * j) // max(n, 1)
+                lo_r = max(0, r - reach)
+                hi_r = min(rows - 1, r + reach)
+                lo_c = max(0, c - reach)
+                hi_c = min(cols - 1, c + reach)
+                if lo_r > hi_r or lo_c > hi_c:
+                    continue
+                for tr in range(lo_r >> shift, (hi_r >> shift) + 1):
+                    for tc in range(lo_c >> shift, (hi_c >> shift) + 1):
+                        mark[k, tr, tc] = 1
 
 
 # --- kernels: the gather (scan likelihood and hill climb through the table) -------------------------
@@ -523,6 +584,9 @@ class TiledMaps:
         (the hits are written first). ``False``: per end point and per beam (a cell crossed by two
         beams of one scan counts two misses). A stamp layer (int32, the write's number) remembers
         which cells the current write has counted.
+    parallel_writes : bool
+        Write the maps of one scan at once, on numba's threads (:meth:`_write_in_parallel`): the same
+        cells as one after the other, in other tile ids. ``False``: one after the other.
 
     Examples
     --------
@@ -536,7 +600,8 @@ class TiledMaps:
 
     def __init__(self, n_maps: int, resolution_m: float = 0.05, tile_cells: int = 32, sigma_m: float = 0.05,
                  max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0,
-                 min_hit_ratio: float | None = None, miss_margin_cells: int = 0, per_scan: bool = False) -> None:
+                 min_hit_ratio: float | None = None, miss_margin_cells: int = 0, per_scan: bool = False,
+                 parallel_writes: bool = True) -> None:
         if n_maps < 1:
             raise ValueError(f"TiledMaps: n_maps must be at least 1, got {n_maps}")
         if tile_cells < 2 or tile_cells & (tile_cells - 1):
@@ -550,6 +615,7 @@ class TiledMaps:
         self.min_hit_ratio = min_hit_ratio
         self.miss_margin_cells = int(miss_margin_cells)
         self.per_scan = bool(per_scan)
+        self.parallel_writes = bool(parallel_writes)
         self._writes = 0  # writes so far: the stamp of the next (per_scan)
         self._ratio = 0.0 if min_hit_ratio is None else float(min_hit_ratio)
         self.n = int(n_maps)
@@ -674,15 +740,80 @@ class TiledMaps:
         cells = grid.world_to_cell(allpts)  # (N, 1 + V + H, 2)
         lo = (cells.min(axis=1) - self._splat_cells) >> self.shift
         hi = (cells.max(axis=1) + self._splat_cells) >> self.shift
-        self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
         v = len(ends)
-        _write(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, self.free, self._state,
-               np.float32(self.floor), self.shift, own, np.ascontiguousarray(cells[:, 0, :]),
-               np.ascontiguousarray(cells[:, 1 : 1 + v, 0]), np.ascontiguousarray(cells[:, 1 : 1 + v, 1]),
-               np.ascontiguousarray(cells[:, 1 + v :, 0]), np.ascontiguousarray(cells[:, 1 + v :, 1]),
-               self._sp_dr, self._sp_dc, self._sp_val, self._ratio, self.miss_margin_cells,
-               np.int32(self._writes if self.per_scan else -1))  # fmt: skip
+        args = (own, np.ascontiguousarray(cells[:, 0, :]), np.ascontiguousarray(cells[:, 1 : 1 + v, 0]),
+                np.ascontiguousarray(cells[:, 1 : 1 + v, 1]), np.ascontiguousarray(cells[:, 1 + v :, 0]),
+                np.ascontiguousarray(cells[:, 1 + v :, 1]), self._sp_dr, self._sp_dc, self._sp_val, self._ratio,
+                self.miss_margin_cells, np.int32(self._writes if self.per_scan else -1))
+        if self.parallel_writes and len(own) > 1:
+            self._write_in_parallel(*args)
+        else:
+            self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
+            _write(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, self.free, self._state,
+                   np.float32(self.floor), self.shift, *args)
         self._writes += 1
+
+    def _write_in_parallel(self, own: I64, origin_rc: I64, end_r: I64, end_c: I64, hit_r: I64, hit_c: I64,
+                           *rest: object) -> None:
+        """:meth:`write` with the maps written at once (numba threads), each allocating from its own slots.
+
+        First the tiles each write may touch are marked (:func:`_mark_tiles`, a superset); those that it
+        would have to allocate (unknown) or copy (shared) are counted, and each map gets that many slots
+        of the pool. The maps are then written in parallel: none writes a shared tile in place (each
+        copies it), none lowers a reference count. After, the counts of the tiles that tables left are
+        lowered, and the slots left unused, the orphaned sources and the sentinel go back on the free
+        list. The cells are the same as :func:`_write`'s one map after the other; only tile ids differ.
+        """
+        m = len(own)
+        _, n_tr, n_tc = self.tables.shape
+        step = 8
+        reach = self._splat_cells + step // 2 + 2  # the samples' gaps, rounding, and the field's discs
+        mark = np.zeros((m, n_tr, n_tc), dtype=np.uint8)
+        _mark_tiles(origin_rc, end_r, end_c, hit_r, hit_c, self.shift, n_tr, n_tc, step, reach, mark)
+        before = self.tables[own]  # (M, TR, TC) copy
+        need = mark.view(bool) & ((before < 0) | (self.refcount[np.maximum(before, 0)] > 1))
+        quota = need.sum(axis=(1, 2)).astype(np.int64)
+        total = int(quota.sum())
+        self._reserve(total + 1)
+        n_free, high = int(self._state[0]), int(self._state[1])
+        take = min(n_free, total + 1)  # recycled slots first, as _alloc takes them; one more: the sentinel
+        ids = np.concatenate([self.free[n_free - take : n_free][::-1], np.arange(high, high + total + 1 - take)])
+        sentinel = int(ids[-1])
+        self._state[0] = n_free - take
+        # the j-th tile each map allocates gets the (j·M + k)-th id: the ids used stay the lowest, so that
+        # the pool's high-water mark grows by what the writes use, not by what they might have
+        who = np.repeat(np.arange(m), quota)
+        nth = np.arange(total) - np.repeat(np.cumsum(quota) - quota, quota)
+        pair_id = np.empty(total, dtype=np.int64)
+        pair_id[np.lexsort((who, nth))] = ids[:total]
+        bounds = np.zeros(m + 1, dtype=np.int64)
+        bounds[1:] = np.cumsum(quota + 1)
+        slots = np.empty(int(bounds[-1]), dtype=np.int32)
+        slots[bounds[1:] - 1] = sentinel
+        pos = bounds[who] + quota[who] - 1 - nth  # _alloc pops a map's slots from the end
+        slots[pos] = pair_id
+        pstate = np.zeros((m, 4), dtype=np.int64)
+        pstate[:, 0] = quota
+        pstate[:, 1] = -1
+        _write_parallel(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, slots, bounds, pstate,
+                        np.float32(self.floor), self.shift, own, origin_rc, end_r, end_c, hit_r, hit_c, *rest)
+        if (pstate[:, 1] == -2).any():
+            raise RuntimeError("TiledMaps.write: a parallel write needed more tiles than were marked (a bug)")
+        self._state[2] += int(pstate[:, 2].sum())
+        self._state[3] += int(pstate[:, 3].sum())
+        after = self.tables[own]
+        left = before[(after != before) & (before >= 0)]  # the tiles the writes copied away from
+        np.subtract.at(self.refcount, left, 1)
+        orphans = np.unique(left[self.refcount[left] == 0])
+        used = nth < (quota - pstate[:, 0])[who]
+        top = int(pair_id[used].max()) + 1 if used.any() else 0
+        new_high = max(high, top)  # never-used slots above the last one used are simply not taken
+        unused = np.concatenate([pair_id[~used], [sentinel]])
+        back = np.concatenate([unused[unused < new_high].astype(np.int32), orphans.astype(np.int32)])
+        self._state[1] = new_high
+        n_free = int(self._state[0])
+        self.free[n_free : n_free + len(back)] = back  # distinct slots under high: they fit
+        self._state[0] = n_free + len(back)
 
     # -- resample -------------------------------------------------------------------------------------
 
