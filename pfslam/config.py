@@ -645,8 +645,9 @@ class RbpfSection:
         Skip an update whose scan fits no pose in the window (:attr:`pfslam.rbpf.RbpfConfig.min_fit_ratio`).
     max_skips : int
         The most updates in a row it may skip.
-    fit_after_climb : bool
-        Judge ``min_fit_ratio`` after the climb (:attr:`pfslam.rbpf.RbpfConfig.fit_after_climb`).
+    stale_search_yaw_rad, stale_fit_gain : float
+        Skip only where a pose farther out fits that many times better
+        (:attr:`pfslam.rbpf.RbpfConfig.stale_search_yaw_rad`).
     sensor : pfslam.rbpf.SensorModelConfig
         The end-point model: σ, the field's reach, and the beam-correlation length (no temperature).
     proposal : pfslam.rbpf.ProposalConfig
@@ -661,7 +662,8 @@ class RbpfSection:
     refine_final: bool = RbpfConfig.refine_final
     min_fit_ratio: float | None = RbpfConfig.min_fit_ratio
     max_skips: int = RbpfConfig.max_skips
-    fit_after_climb: bool = RbpfConfig.fit_after_climb
+    stale_search_yaw_rad: float = RbpfConfig.stale_search_yaw_rad
+    stale_fit_gain: float = RbpfConfig.stale_fit_gain
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: RbpfProposalConfig = field(default_factory=RbpfProposalConfig)
 

@@ -79,10 +79,14 @@ BENCHMARK = SCANMATCH.with_({
 # tiles), weights from the end-point sensor model (σ 5 cm, one measurement per 0.3 m of wall), selective
 # resampling below N/2, every scan's pose climbed on the final map at the end (rbpf.refine_final), the
 # benchmark profile's hit ratio (cells hit in under 30 % of the scans that saw them leave the field), and
-# updates skipped whose scan fits no pose in the window (rbpf.min_fit_ratio: Intel's stale scans), and each
+# updates skipped whose scan fits no pose in the window (rbpf.min_fit_ratio: Intel's stale scans) when a
+# pose out to ±60° fits it twice as well (rbpf.stale_search_yaw_rad: "stale" by comparison), and each
 # particle's climb kept inside the window's box about its start (rbpf.proposal.climb_box).
 # Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py):
-#   Intel 0.0291 / 0.0290 / 0.0282   FR079 0.0568 / 0.0558 / 0.0564   MIT CSAIL 0.0322 / 0.0327 / 0.0337
+#   Intel 0.0288 / 0.0290 / 0.0281   FR079 0.0568 / -- / --   MIT CSAIL 0.0320 / -- / --
+#   by the fraction alone (before the comparison): Intel 0.0291 / 0.0290 / 0.0282, FR079 0.0568 / 0.0558 /
+#   0.0564, MIT CSAIL 0.0322 / 0.0327 / 0.0337; and Intel broke 1 run in 12 (5 particles, seed 1: 0.445 m;
+#   with the comparison 0.0344)
 #   the climb unbounded (before 2026-12-15): Intel 0.0287 / 0.0287 / 0.0276, FR079 0.0565 / 0.0562 /
 #   0.0561, MIT CSAIL 0.0333 / 0.0329 / 0.0326, and 100 particles broke Intel on seed 0 (0.828 m; boxed:
 #   0.0283): at the stale scan 11552 the cloud's climbs spread 0.34 rad in heading, some onto the stale
@@ -100,7 +104,7 @@ RBPF = SlamConfig(
     gating=GatingConfig(travel_m=0.2, turn_rad=0.1),
     resample=ResampleConfig(method="systematic", threshold=0.5),
     time_offset=TimeOffsetConfig(offset_s="auto"),
-    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3, min_fit_ratio=0.5),
+    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3, min_fit_ratio=0.5, stale_search_yaw_rad=1.05),
 ).with_({"rbpf.proposal.climb_box": True})
 
 # the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know, and a climb
@@ -119,7 +123,8 @@ RBPF = SlamConfig(
 # data_3's seeds meet issue 10's 0.05 m; data_0 (1.2-1.4 m: its long corridors come out short), data_1
 # (0.34-0.65) and data_4 (0.25 / 0.34 / 1.47, target 0.15) do not. Experimental, not a default.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
-                        "rbpf.proposal.climb_prior": True})
+                        "rbpf.proposal.climb_prior": True,
+                        "rbpf.stale_search_yaw_rad": 0.0})  # measured with the fraction alone (not yet with the comparison)
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
                                    "rbpf-thor": RBPF_THOR}
@@ -177,6 +182,7 @@ REASONS: dict[str, dict[str, str]] = {
         "rbpf.min_hit_ratio": "cells hit in under 30 % of the scans that saw them (people walking by) leave each particle's field, as in the benchmark profile",
         "rbpf.proposal.climb_box": "each particle's climb stays inside the window's box about its start: unbounded, particles climbed 0.3 rad round onto Intel's stale scans and 100 particles broke it",
         "rbpf.min_fit_ratio": "an update whose scan fits no pose in the window (most of its end points where the map knows something farther than 2σ from a wall: stale or out-of-step scans) is skipped, not written into the maps",
+        "rbpf.stale_search_yaw_rad": "... but only when a pose out to ±60° fits twice the points (a stale or out-of-step scan fits somewhere; a scan of a badly known place fits nowhere, and is taken): the fraction alone flipped on Intel's 35-55 % scans and broke 1 run in 12",
     },
 }
 REASONS["rbpf-thor"] = {
@@ -185,6 +191,7 @@ REASONS["rbpf-thor"] = {
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
 }
+del REASONS["rbpf-thor"]["rbpf.stale_search_yaw_rad"]  # rbpf-thor keeps the fraction alone (not re-measured)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
 departure of every profile has a reason here, and nothing else does."""

@@ -317,15 +317,26 @@ class RbpfConfig:
     max_skips : int
         The most updates in a row that ``min_fit_ratio`` may skip (a changed world must not stop the
         mapping).
-    fit_after_climb : bool
-        Judge ``min_fit_ratio`` at the heaviest particle's climbed pose, not at its best window pose. The
-        window's grid (0.1 m, 0.02 rad) is coarse against the ``2σ`` = 10 cm test: on Intel (5 particles,
-        seed 1) updates whose window pose fit 21–23 % of the points fit 96–97 % after the climb, and were
-        skipped for nothing; the stale scans fit 23–30 % either way. Off: measured, it moves the break
-        rather than removing it (Intel, climb boxed: 5 particles seed 1 0.445 → 0.0319 m, but 30
-        particles seed 0 0.0291 → 0.517 m, seed 1 0.0290 → 0.0285, seed 2 0.0282 → 0.0279; FR079 and
-        MIT CSAIL seed 0 within 0.001 m). Around scans 11437–11455 and 11573–11600 every pose fits 35–55 %
-        of the points, so whether an update there is taken turns on the threshold's last digit.
+    stale_search_yaw_rad : float
+        0: ``min_fit_ratio`` alone decides. Above 0, an update whose window pose fits under
+        ``min_fit_ratio`` is skipped only when some pose farther out fits at least ``stale_fit_gain``
+        times its fraction of the points: the poses of the window's ``x`` and ``y`` with headings
+        ``±stale_search_yaw_rad`` about the prediction, scored as the window is. A stale scan (Intel
+        11552: 44° behind) or odometry out of step with the scan (9304: 29°) fits well *somewhere*,
+        just not where the odometry says; a scan of a place the map knows badly (people, clutter) fits
+        poorly everywhere, and then there is nothing to gain by skipping it. So "stale" is decided by a
+        comparison, not by where one fraction falls against a threshold: around Intel scans
+        11437–11455 and 11573–11600 every pose fits 35–55 % of the points, and the absolute rule
+        flipped there, so that whether a run broke turned on the threshold's last digit (1 run in 12:
+        Intel, 5 particles, seed 1, 0.445 m). Judging the fraction after the climb instead of at the
+        window's coarse pose only moved that break (5 particles seed 1 0.445 → 0.032 m, 30 particles
+        seed 0 0.029 → 0.517 m). With the comparison (±1.05 rad, gain 2; 30 particles, relation
+        error, ``scripts/rbpf_freiburg.py``): Intel seeds 0 / 1 / 2 0.0288 / 0.0290 / 0.0281 m (0.0291 /
+        0.0290 / 0.0282 without), Intel 5 particles seed 1 0.0344 (0.445), and, seed 0, three settings
+        that broke a log now hold: ``min_fit_ratio`` 1.0 on FR079 0.0568 (1.37), the correlation
+        length ×0.5 and ×2 on Intel 0.0285 and 0.0286 (0.56 and 0.62).
+    stale_fit_gain : float
+        How many times better the outer pose must fit (see ``stale_search_yaw_rad``).
     sensor : SensorModelConfig
     proposal : ProposalConfig
     """
@@ -346,7 +357,8 @@ class RbpfConfig:
     refine_final: bool = True
     min_fit_ratio: float | None = None
     max_skips: int = 5
-    fit_after_climb: bool = False
+    stale_search_yaw_rad: float = 0.0
+    stale_fit_gain: float = 2.0
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: ProposalConfig = field(default_factory=ProposalConfig)
 
@@ -367,7 +379,9 @@ class RbpfConfig:
             raise ValueError(f"RbpfConfig.min_fit_ratio must be in (0, 1] or None, got {self.min_fit_ratio}")
         if self.min_fit_ratio is not None and not (self.trace_misses or self.min_hit_ratio is not None):
             raise ValueError("RbpfConfig: min_fit_ratio needs the misses (trace_misses or min_hit_ratio)")
-        non_negative(self, "max_skips")
+        non_negative(self, "max_skips", "stale_search_yaw_rad")
+        if self.stale_fit_gain < 1.0:
+            raise ValueError(f"RbpfConfig.stale_fit_gain must be at least 1, got {self.stale_fit_gain}")
         if self.sensor.skip_unknown and not self.trace_misses:
             raise ValueError("RbpfConfig: sensor.skip_unknown needs trace_misses (what the map knows is where beams went)")
 
@@ -511,6 +525,7 @@ class Rbpf:
         self.best = 0
         self._resample = RESAMPLERS[config.resampler]
         self._windows: dict[int, tuple[F64 | None, float]] = {}  # by heading steps (search_covers_turn)
+        self._outer: F64 | None = None  # the outer search of stale_search_yaw_rad, made once
         self._hist_pose: list[F64] = []
         self._hist_parent: list[I64] = []
         self.neff: list[float] = []
@@ -731,7 +746,7 @@ class Rbpf:
             s = self.maps.score(cand, weight_pts, owner=np.full(len(offsets), b))
             s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
                                             volume)  # the posterior, not the likelihood
-            if not self.config.fit_after_climb and self._unfit(pts, cand[int(np.argmax(s))]):
+            if self._unfit(pts, cand[int(np.argmax(s))], start[b], weight_pts):
                 tm["window_s"] += time.perf_counter() - t0
                 return None
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
@@ -751,8 +766,6 @@ class Rbpf:
         t2 = time.perf_counter()
         tm["window_s"] += t1 - t0
         tm["climb_s"] += t2 - t1
-        if self.config.fit_after_climb and offsets is not None and self._unfit(pts, opt[self.best]):
-            return None
         if pc.mode == "optimum":
             lw: F64 = self.maps.score(opt, weight_pts)
         else:
@@ -760,16 +773,40 @@ class Rbpf:
         tm["weight_s"] += time.perf_counter() - t2
         return opt, lw
 
-    def _unfit(self, pts: F64, pose: F64) -> bool:
-        """Whether ``min_fit_ratio`` skips an update whose heaviest particle's best window pose is ``pose``."""
+    def _unfit(self, pts: F64, pose: F64, centre: F64, weight_pts: F64) -> bool:
+        """Whether ``min_fit_ratio`` skips an update whose heaviest particle's best window pose is ``pose``
+        (its window centred on ``centre``; ``weight_pts`` score the outer poses of ``stale_search_yaw_rad``)."""
         cfg = self.config
         if cfg.min_fit_ratio is None or self._skips_in_row >= cfg.max_skips:
             return False
-        known, field = self.maps.probe(pose, pts, self.best)
-        if known.sum() < 10:  # too little seen to judge
+        fit = self._fit(pts, pose)
+        if fit is None or fit >= cfg.min_fit_ratio:
             return False
-        fit = field[known] > -2.0  # within 2σ of an occupied cell
-        return bool(fit.mean() < cfg.min_fit_ratio)
+        if cfg.stale_search_yaw_rad <= 0.0:
+            return True
+        outer = centre + self._outer_offsets()
+        s = self.maps.score(outer, weight_pts, owner=np.full(len(outer), self.best))
+        far = self._fit(pts, outer[int(np.argmax(s))])
+        return far is not None and far >= cfg.stale_fit_gain * fit
+
+    def _fit(self, pts: F64, pose: F64) -> float | None:
+        """The fraction of ``pts`` at ``pose`` that fall where the heaviest map knows something and lie
+        within ``2σ`` of an occupied cell; ``None`` when under 10 such points (too little seen to judge)."""
+        known, field = self.maps.probe(pose, pts, self.best)
+        if known.sum() < 10:
+            return None
+        return float((field[known] > -2.0).mean())  # within 2σ of an occupied cell
+
+    def _outer_offsets(self) -> F64:
+        """The offsets of ``stale_search_yaw_rad``'s outer search: the window's ``x``, ``y``, wider headings."""
+        if self._outer is None:
+            pc = self.config.proposal
+            nx = int(round(pc.search_xy_m / pc.search_xy_step_m))
+            na = int(round(self.config.stale_search_yaw_rad / pc.search_yaw_step_rad))
+            k = np.arange(-nx, nx + 1) * pc.search_xy_step_m
+            a = np.arange(-na, na + 1) * pc.search_yaw_step_rad
+            self._outer = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+        return self._outer
 
     def _window(self, turn_rad: float) -> tuple[F64 | None, float]:
         """The window's offsets and volume for an update whose odometry turned ``turn_rad`` (signed)."""

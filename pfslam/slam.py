@@ -400,7 +400,8 @@ def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
         resampler=cfg.resample.method, resolution_m=cfg.map.resolution_m, tile_cells=r.tile_cells,
         map_half_width_m=cfg.map.half_width_m, trace_misses=r.trace_misses, min_hit_ratio=r.min_hit_ratio,
         count_per_scan=r.count_per_scan, refine_final=r.refine_final, min_fit_ratio=r.min_fit_ratio,
-        max_skips=r.max_skips, fit_after_climb=r.fit_after_climb, sensor=r.sensor, proposal=r.proposal,
+        max_skips=r.max_skips, stale_search_yaw_rad=r.stale_search_yaw_rad,
+        stale_fit_gain=r.stale_fit_gain, sensor=r.sensor, proposal=r.proposal,
     )  # fmt: skip
 
 

@@ -178,15 +178,19 @@ def test_the_window_takes_the_posterior_mode_not_the_likelihood_mode() -> None:
 def test_tiles_count_their_copies_and_fresh_allocations() -> None:
     from pfslam.maps import TiledMaps
 
-    maps = TiledMaps(2, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=1.0)
-    pt = [[0.35, 0.35]]
-    maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)  # one fresh tile each
-    st = maps.stats()
-    assert (st.tiles_fresh, st.tiles_copied) == (2, 0)
-    maps.resample(np.array([1, 1]))  # both hold map 1's tile
-    maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)  # map 0 detaches a copy, map 1 then writes in place
-    st = maps.stats()
-    assert (st.tiles_fresh, st.tiles_copied, st.tiles_live, st.tiles_shared) == (2, 1, 2, 0)
+    for parallel, copies in ((False, 1), (True, 2)):
+        maps = TiledMaps(2, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=1.0,
+                         parallel_writes=parallel)
+        pt = [[0.35, 0.35]]
+        maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)  # one fresh tile each
+        st = maps.stats()
+        assert (st.tiles_fresh, st.tiles_copied) == (2, 0)
+        maps.resample(np.array([1, 1]))  # both hold map 1's tile
+        # one after the other, map 0 detaches a copy and map 1 then writes in place; written at once, each
+        # copies it and the source is freed: the same tiles live in the end
+        maps.write(np.zeros((2, 3)), [0.05, 0.05], pt, pt)
+        st = maps.stats()
+        assert (st.tiles_fresh, st.tiles_copied, st.tiles_live, st.tiles_shared) == (2, copies, 2, 0)
 
 
 def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -> None:
@@ -207,17 +211,17 @@ def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -
     RbpfConfig(trace_misses=True, sensor=SensorModelConfig(skip_unknown=True))
 
 
-@pytest.mark.parametrize("fit_after_climb", [False, True])
-def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds_up(fit_after_climb: bool) -> None:
+@pytest.mark.parametrize("stale_search_yaw_rad", [0.0, 1.05])
+def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds_up(stale_search_yaw_rad: float) -> None:
     # a room's corner seen from inside, then the same corner 45° off (a stale scan): skipped, not written,
-    # whether it is judged at the window's best pose or after the (boxed) climb
+    # whether by the fraction alone or by comparison with the poses out to ±60° (where the stale scan fits)
     walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
              np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
     scan = np.concatenate(walls)
     c, s = math.cos(math.radians(45)), math.sin(math.radians(45))
     stale = scan @ np.array([[c, s], [-s, c]])
-    cfg = RbpfConfig(particles=4, trace_misses=True, min_fit_ratio=0.5, max_skips=2, fit_after_climb=fit_after_climb,
-                     proposal=ProposalConfig(climb_box=True))
+    cfg = RbpfConfig(particles=4, trace_misses=True, min_fit_ratio=0.5, max_skips=2,
+                     stale_search_yaw_rad=stale_search_yaw_rad, proposal=ProposalConfig(climb_box=True))
     f = Rbpf(cfg, np.random.default_rng(0))
     assert f.update(scan, np.zeros(2), np.zeros(3)).updated
     step = f.update(stale, np.zeros(2), np.array([0.3, 0.0, 0.0]))
@@ -232,6 +236,26 @@ def test_a_scan_that_fits_no_pose_in_the_window_is_skipped_and_the_odometry_adds
     assert steps == [False, False, True]
     with pytest.raises(ValueError, match="needs the misses"):
         RbpfConfig(min_fit_ratio=0.5)
+
+
+def test_by_comparison_a_scan_that_fits_badly_everywhere_is_taken_not_skipped() -> None:
+    # the room's corner, then a scan that fits no pose near or far (scattered points: a crowd, clutter):
+    # the absolute rule skips it, the comparison takes it, as nothing fits better anywhere
+    walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
+             np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
+    scan = np.concatenate(walls)
+    rng = np.random.default_rng(3)
+    clutter = np.c_[rng.uniform(-1.9, 1.9, 120), rng.uniform(-1.9, 1.9, 120)]
+    taken = {}
+    for yaw in (0.0, 1.05):
+        cfg = RbpfConfig(particles=4, trace_misses=True, min_fit_ratio=0.5, stale_search_yaw_rad=yaw,
+                         proposal=ProposalConfig(climb_box=True))
+        f = Rbpf(cfg, np.random.default_rng(0))
+        f.update(scan, np.zeros(2), np.zeros(3))
+        taken[yaw] = f.update(clutter, np.zeros(2), np.array([0.3, 0.0, 0.0])).updated
+    assert taken == {0.0: False, 1.05: True}
+    with pytest.raises(ValueError, match="stale_fit_gain"):
+        RbpfConfig(stale_fit_gain=0.5)
 
 
 @pytest.mark.realdata
