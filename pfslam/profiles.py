@@ -83,7 +83,7 @@ BENCHMARK = SCANMATCH.with_({
 # pose out to ±60° fits it twice as well (rbpf.stale_search_yaw_rad: "stale" by comparison), and each
 # particle's climb kept inside the window's box about its start (rbpf.proposal.climb_box).
 # Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py):
-#   Intel 0.0288 / 0.0290 / 0.0281   FR079 0.0568 / -- / --   MIT CSAIL 0.0320 / -- / --
+#   Intel 0.0288 / 0.0290 / 0.0281   FR079 0.0568 / 0.0558 / 0.0564   MIT CSAIL 0.0320 / 0.0327 / 0.0326
 #   by the fraction alone (before the comparison): Intel 0.0291 / 0.0290 / 0.0282, FR079 0.0568 / 0.0558 /
 #   0.0564, MIT CSAIL 0.0322 / 0.0327 / 0.0337; and Intel broke 1 run in 12 (5 particles, seed 1: 0.445 m;
 #   with the comparison 0.0344)
