@@ -123,8 +123,10 @@ def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, sta
         hits[n, :, :] = hits[t, :, :]
         misses[n, :, :] = misses[t, :, :]
         stamp[n, :, :] = stamp[t, :, :]
-        if state[1] >= 0:  # serial: the source loses a holder now (a parallel write recounts after)
+        if state[1] >= 0:  # serial: the source loses a holder now
             refcount[t] -= 1
+        else:  # parallel: the popped place in the map's own slots remembers the source, lowered after
+            free[state[0]] = -(t + 2)
         tables[i, tr, tc] = n
         t = n
     return t
@@ -282,11 +284,26 @@ def _write_parallel(tables, field, hits, misses, stamp, refcount, slots, bounds,
                     end_r, end_c, hit_r, hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover
     # the maps at once: map owner[k] allocates only from its own slots, slots[bounds[k]:bounds[k + 1]] (the
     # last one a sentinel), with its own state pstate[k]; a shared tile is copied by every map that
-    # writes it and never written in place, and nobody's reference count is lowered (recounted after)
+    # writes it and never written in place, and no reference count is lowered here (after, from the sources
+    # each copy leaves in its popped place)
     for k in numba.prange(owner.shape[0]):
         _write_one(tables, field, hits, misses, stamp, refcount, slots[bounds[k] : bounds[k + 1]], pstate[k], floor,
                    shift, owner[k], origin_rc[k, 0], origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k], sp_dr,
                    sp_dc, sp_val, ratio, margin, scan)
+
+
+@numba.njit(cache=True, parallel=True)
+def _quota(tables, owner, refcount, mark, quota):  # pragma: no cover - compiled
+    # quota[k]: the marked tiles of map owner[k] that a write would allocate (unknown) or copy (shared)
+    for k in numba.prange(owner.shape[0]):
+        q = 0
+        for tr in range(mark.shape[1]):
+            for tc in range(mark.shape[2]):
+                if mark[k, tr, tc]:
+                    t = tables[owner[k], tr, tc]
+                    if t < 0 or refcount[t] > 1:
+                        q += 1
+        quota[k] = q
 
 
 @numba.njit(cache=True, parallel=True)
@@ -762,7 +779,8 @@ class TiledMaps:
         of the pool. The maps are then written in parallel: none writes a shared tile in place (each
         copies it), none lowers a reference count. After, the counts of the tiles that tables left are
         lowered, and the slots left unused, the orphaned sources and the sentinel go back on the free
-        list. The cells are the same as :func:`_write`'s one map after the other; only tile ids differ.
+        list (each copy leaves its source's id in the place it popped its slot from). The cells are the
+        same as :func:`_write`'s one map after the other; only tile ids differ.
         """
         m = len(own)
         _, n_tr, n_tc = self.tables.shape
@@ -770,9 +788,8 @@ class TiledMaps:
         reach = self._splat_cells + step // 2 + 2  # the samples' gaps, rounding, and the field's discs
         mark = np.zeros((m, n_tr, n_tc), dtype=np.uint8)
         _mark_tiles(origin_rc, end_r, end_c, hit_r, hit_c, self.shift, n_tr, n_tc, step, reach, mark)
-        before = self.tables[own]  # (M, TR, TC) copy
-        need = mark.view(bool) & ((before < 0) | (self.refcount[np.maximum(before, 0)] > 1))
-        quota = need.sum(axis=(1, 2)).astype(np.int64)
+        quota = np.zeros(m, dtype=np.int64)
+        _quota(self.tables, own, self.refcount, mark, quota)
         total = int(quota.sum())
         self._reserve(total + 1)
         n_free, high = int(self._state[0]), int(self._state[1])
@@ -801,11 +818,11 @@ class TiledMaps:
             raise RuntimeError("TiledMaps.write: a parallel write needed more tiles than were marked (a bug)")
         self._state[2] += int(pstate[:, 2].sum())
         self._state[3] += int(pstate[:, 3].sum())
-        after = self.tables[own]
-        left = before[(after != before) & (before >= 0)]  # the tiles the writes copied away from
+        used = nth < (quota - pstate[:, 0])[who]
+        marks = slots[pos[used]]  # where each used slot was popped: -(source + 2) for a copy, the id if fresh
+        left = (-marks[marks <= -2] - 2).astype(np.int64)  # the tiles the writes copied away from
         np.subtract.at(self.refcount, left, 1)
         orphans = np.unique(left[self.refcount[left] == 0])
-        used = nth < (quota - pstate[:, 0])[who]
         top = int(pair_id[used].max()) + 1 if used.any() else 0
         new_high = max(high, top)  # never-used slots above the last one used are simply not taken
         unused = np.concatenate([pair_id[~used], [sentinel]])
