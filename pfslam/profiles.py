@@ -95,6 +95,9 @@ BENCHMARK = SCANMATCH.with_({
 #   FR079 0.0566 / 0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel
 #   0.547 / 0.0247 / 0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061)
 # Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
+# Speed: Intel, 30 particles, two threads, quiet machine, three runs back to back: 38.3 / 39.7 / 43.8 s of
+# wall time for its 2691 s (68x real time, median); writes 17 s, climb 10, window 7 (the maps of a scan
+# written at once, pfslam.maps.TiledMaps.parallel_writes; one after the other the writes took 39 s of 74).
 # Not yet met: FR079 <= 0.055 (issue 10). Particles 1 / 5 / 30 / 100 and each constant at x0.5 / x2:
 # sweeps/rbpf_particles.toml and sweeps/rbpf_sensitivity.toml, read in sweeps/results/*/README.md.
 RBPF = SlamConfig(
