@@ -97,7 +97,8 @@ BENCHMARK = SCANMATCH.with_({
 # Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
 # Speed: Intel, 30 particles, two threads, quiet machine, three runs back to back: 38.3 / 39.7 / 43.8 s of
 # wall time for its 2691 s (68x real time, median); writes 17 s, climb 10, window 7 (the maps of a scan
-# written at once, pfslam.maps.TiledMaps.parallel_writes; one after the other the writes took 39 s of 74).
+# written at once, pfslam.maps.TiledMaps.parallel_writes: back to back on a loaded machine, the writes took
+# 39.0 s one map after the other and 22.5 s at once).
 # Not yet met: FR079 <= 0.055 (issue 10). Particles 1 / 5 / 30 / 100 and each constant at x0.5 / x2:
 # sweeps/rbpf_particles.toml and sweeps/rbpf_sensitivity.toml, read in sweeps/results/*/README.md.
 RBPF = SlamConfig(
