@@ -228,6 +228,14 @@ class ProposalConfig:
         """``(M, 3)`` offsets of the window, nearest first (``None``: no window)."""
         return self.window()[0]
 
+    def pose_grid(self, nx: int, yaw_lo: int, yaw_hi: int) -> F64:
+        """``(M, 3)`` offsets ``[dx_m, dy_m, dyaw_rad]``: ``±nx`` steps of ``search_xy_step_m`` in x and y,
+        headings ``yaw_lo … yaw_hi`` steps of ``search_yaw_step_rad`` (the window's lattice, unsorted)."""
+        k = np.arange(-nx, nx + 1) * self.search_xy_step_m
+        a = np.arange(yaw_lo, yaw_hi + 1) * self.search_yaw_step_rad
+        g: F64 = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+        return g
+
     def window(self, undo_turn_rad: float = 0.0) -> tuple[F64 | None, float]:
         """The window's offsets ``(M, 3)`` (nearest first; ``None``: no window) and its volume (m² rad,
         for :func:`robust_motion_log_prior`).
@@ -244,9 +252,7 @@ class ProposalConfig:
         volume = ((2 * nx + 1) * self.search_xy_step_m) ** 2 * (hi - lo + 1) * self.search_yaw_step_rad
         if not (nx or na):
             return None, volume
-        k = np.arange(-nx, nx + 1) * self.search_xy_step_m
-        a = np.arange(lo, hi + 1) * self.search_yaw_step_rad
-        g = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+        g = self.pose_grid(nx, lo, hi)
         out: F64 = g[np.lexsort((np.abs(g[:, 2]), np.hypot(g[:, 0], g[:, 1])))]
         return out, volume
 
@@ -803,9 +809,7 @@ class Rbpf:
             pc = self.config.proposal
             nx = int(round(pc.search_xy_m / pc.search_xy_step_m))
             na = int(round(self.config.stale_search_yaw_rad / pc.search_yaw_step_rad))
-            k = np.arange(-nx, nx + 1) * pc.search_xy_step_m
-            a = np.arange(-na, na + 1) * pc.search_yaw_step_rad
-            self._outer = np.stack(np.meshgrid(k, k, a, indexing="ij"), axis=-1).reshape(-1, 3)
+            self._outer = pc.pose_grid(nx, -na, na)
         return self._outer
 
     def _window(self, turn_rad: float) -> tuple[F64 | None, float]:

@@ -755,8 +755,6 @@ class TiledMaps:
         self.ensure_contains(flat.min(axis=0), flat.max(axis=0))
         grid = self.grid
         cells = grid.world_to_cell(allpts)  # (N, 1 + V + H, 2)
-        lo = (cells.min(axis=1) - self._splat_cells) >> self.shift
-        hi = (cells.max(axis=1) + self._splat_cells) >> self.shift
         v = len(ends)
         args = (own, np.ascontiguousarray(cells[:, 0, :]), np.ascontiguousarray(cells[:, 1 : 1 + v, 0]),
                 np.ascontiguousarray(cells[:, 1 : 1 + v, 1]), np.ascontiguousarray(cells[:, 1 + v :, 0]),
@@ -765,6 +763,8 @@ class TiledMaps:
         if self.parallel_writes and len(own) > 1:
             self._write_in_parallel(*args)
         else:
+            lo = (cells.min(axis=1) - self._splat_cells) >> self.shift
+            hi = (cells.max(axis=1) + self._splat_cells) >> self.shift
             self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
             _write(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, self.free, self._state,
                    np.float32(self.floor), self.shift, *args)
