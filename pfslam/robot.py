@@ -144,5 +144,10 @@ class PlanarLaser:
         """``(3,)`` position of the laser in the base frame."""
         return np.array([self.mount_x_m, self.mount_y_m, 0.0])
 
+    def mount_pose(self) -> F64:
+        """``(3,)`` the laser's planar pose in the base frame, ``[x_m, y_m, yaw_rad]``: a base pose
+        composed with it (:func:`pfslam.geometry.se2_compose`) is the laser's pose."""
+        return np.array([self.mount_x_m, self.mount_y_m, self.mount_yaw_rad])
+
 
 Robot = ThorHead | PlanarLaser

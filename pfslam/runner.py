@@ -232,9 +232,11 @@ def run_metrics(
         m["dr_ate_rmse_aligned_m"] = ate_rmse(dr, true_pose, align=True)
         m["dr_final_pose_error_m"] = final_pose_error(dr, true_pose)[0]
 
-    if relations is not None:
-        m.update(relation_errors(stamps, est, relations).summary())
-        drs = relation_errors(stamps, dr, relations).summary()
+    if relations is not None:  # benchmark relations are motions of the laser: the base poses go there first
+        mount = log.laser_mount() if log.robot.has_joints is False else None  # a head lidar has no fixed mount: body
+        m["relations_laser_mount"] = None if mount is None else [float(v) for v in mount]
+        m.update(relation_errors(stamps, est, relations, mount=mount).summary())
+        drs = relation_errors(stamps, dr, relations, mount=mount).summary()
         for key in ("trans_mean_m", "trans_std_m", "rot_mean_deg", "rot_std_deg"):
             m["dr_relations_" + key] = drs["relations_" + key]
 

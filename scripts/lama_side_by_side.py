@@ -32,12 +32,13 @@ from pfslam.rbpf import run_log
 from pfslam.slam import rbpf_config
 
 
-def run_lama(lama: Path, text: Path, out_prefix: Path, seed: int, particles: int) -> dict[str, float]:
-    """One LaMa run: its stdout's timings and the CPU seconds of the child."""
+def run_lama(lama: Path, text: Path, out_prefix: Path, seed: int, particles: int, laser_x_m: float = 0.0) -> dict[str, float]:
+    """One LaMa run (the laser ``laser_x_m`` ahead of the base, as pfslam has it): its stdout's timings and
+    the CPU seconds of the child."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     done = subprocess.run([str(lama), str(text), str(out_prefix), "--particles", str(particles), "--seed", str(seed),
-                           "--threads", "1"], capture_output=True, text=True, check=True)
+                           "--threads", "1", "--laser_x", repr(laser_x_m)], capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     found = dict(re.findall(r"(\w+) ([-+0-9.eE]+)", done.stdout.strip().splitlines()[-1]))
@@ -62,8 +63,12 @@ def main() -> int:
         rel = read_relations(rel_path)
         for seed in a.seeds:
             prefix = a.out / f"{name}-s{seed}"
-            lm = run_lama(a.lama, a.texts / f"{name}.txt", prefix, seed, a.particles)
-            lama_err = evaluate_files(rel_path, Path(f"{prefix}.final.tum"))["relations_trans_mean_m"]
+            mount = log.laser_mount()
+            if mount[1] != 0.0 or mount[2] != 0.0:
+                raise SystemExit(f"{name}: the LaMa driver takes a mount ahead of the base only, got {mount}")
+            lm = run_lama(a.lama, a.texts / f"{name}.txt", prefix, seed, a.particles, float(mount[0]))
+            # both systems give the base's poses; both are scored as the laser's (the relations' frame)
+            lama_err = evaluate_files(rel_path, Path(f"{prefix}.final.tum"), mount=tuple(mount))["relations_trans_mean_m"]
             print(json.dumps({"log": name, "seed": seed, "system": "LaMa PF-SLAM", "particles": a.particles,
                               "trans_mean_m": round(float(lama_err), 4), "wall_s": round(lm["slam_wall_s"], 1),
                               "cpu_s": round(lm["cpu_s"], 1), "realtime": round(lm["span_s"] / lm["slam_wall_s"], 1),
@@ -71,7 +76,7 @@ def main() -> int:
             t0, c0 = time.perf_counter(), time.process_time()
             res = run_log(log, cfg, seed=seed, odom_time_offset_s="auto")
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            err = relation_errors(log.stamps_s, res.pose, rel).summary()["relations_trans_mean_m"]
+            err = relation_errors(log.stamps_s, res.pose, rel, mount=log.laser_mount()).summary()["relations_trans_mean_m"]
             print(json.dumps({"log": name, "seed": seed, "system": "pfslam rbpf", "particles": a.particles,
                               "trans_mean_m": round(float(err), 4), "wall_s": round(wall, 1), "cpu_s": round(cpu, 1),
                               "realtime": round(log.duration_s / wall, 1), "realtime_cpu": round(log.duration_s / cpu, 1)}),

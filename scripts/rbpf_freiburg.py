@@ -98,7 +98,7 @@ def main() -> int:
             t0, c0 = time.perf_counter(), time.process_time()
             res = run_log(log, cfg, seed=seed, odom_time_offset_s=offset)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            err = relation_errors(log.stamps_s, res.pose, read_relations(rel_path)).summary()
+            err = relation_errors(log.stamps_s, res.pose, read_relations(rel_path), mount=log.laser_mount()).summary()
             row = {"log": name, "seed": seed, "particles": a.particles, "set": a.set, "scans": len(log),
                    "trans_mean_m": round(float(err["relations_trans_mean_m"]), 4),
                    "rot_mean_deg": round(float(err["relations_rot_mean_deg"]), 3),

@@ -51,6 +51,18 @@ def test_evaluate_command_prints_and_writes_json(tmp_path, capsys):
     assert data["relations_used"] == 2 and data["relations_trans_mean_m"] == pytest.approx(0.05)
 
 
+def test_evaluate_command_scores_the_laser_with_mount(tmp_path, capsys):
+    # the base turns 90° on the spot; its laser, 0.04 m ahead, moves by 0.04 * sqrt(2) to (-0.04, 0.04)
+    stamps = np.array([10.0, 11.0])
+    traj = write_tum(tmp_path / "t.tum", stamps, np.array([[0.0, 0.0, 0.0], [0.0, 0.0, np.pi / 2]]))
+    rel = tmp_path / "r.relations"
+    rel.write_text(f"10.0 11.0 -0.04 0.04 0 0 0 {math.pi / 2}\n")
+    assert evaluate_files(rel, traj)["relations_trans_mean_m"] == pytest.approx(0.04 * math.sqrt(2))
+    assert evaluate_files(rel, traj, mount=(0.04, 0.0, 0.0))["relations_trans_mean_m"] == pytest.approx(0.0, abs=1e-12)
+    assert cli_main(["evaluate", "--relations", str(rel), "--trajectory", str(traj), "--mount", "0.04", "0", "0"]) == 0
+    assert "0.0000 ± 0.0000 m" in capsys.readouterr().out
+
+
 def test_evaluate_command_fails_when_nothing_matches(tmp_path, capsys):
     rel = tmp_path / "r.relations"
     rel.write_text("1 2 0 0 0 0 0 0\n")

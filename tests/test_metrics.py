@@ -289,6 +289,29 @@ def test_relation_errors_are_frame_free_and_use_the_t1_frame():
     assert relation_errors(stamps, moved, rel2).trans_m[0] == pytest.approx(0.25)
 
 
+def test_relations_of_a_laser_off_the_base_are_scored_on_the_laser_poses():
+    # the relations move the laser, mounted 0.3 m ahead and 0.1 m left, turned 0.2 rad; the base turns a lot
+    rng = np.random.default_rng(5)
+    base = np.cumsum(rng.normal(0, [0.3, 0.3, 0.8], (40, 3)), axis=0)
+    mount = np.array([0.3, 0.1, 0.2])
+    laser = se2_compose(base, mount)
+    stamps = np.arange(40) * 0.5
+    i, j = rng.integers(0, 40, 60), rng.integers(0, 40, 60)
+    rel = Relations(stamps[i], stamps[j], se2_relative(laser[i], laser[j]))
+    on_laser = relation_errors(stamps, base, rel, mount=mount)
+    assert on_laser.trans_m.max() < 1e-9 and on_laser.rot_deg.max() < 1e-9
+    as_base = relation_errors(stamps, base, rel)  # the lever arm's motion counted as error
+    assert as_base.rot_deg.max() < 1e-9 and as_base.trans_m.mean() > 0.1
+    # a laser ahead of the base, not turned: a base pose's error is the lever arm's turn,
+    # |(R(Δθ) - I) r| = 2 |r| sin(|Δθ| / 2)
+    ahead = se2_compose(base, [0.3, 0.1, 0.0])
+    rel = Relations(stamps[i], stamps[j], se2_relative(ahead[i], ahead[j]))
+    d = wrap_angle(base[j, 2] - base[i, 2])
+    assert np.allclose(relation_errors(stamps, base, rel).trans_m, 2 * np.hypot(0.3, 0.1) * np.abs(np.sin(d / 2)))
+    with pytest.raises(ValueError, match="mount"):
+        relation_errors(stamps, base, rel, mount=[0.3, np.nan, 0.0])
+
+
 def test_relation_stamps_match_only_within_tolerance():
     stamps = np.array([1.0, 2.0, 3.0])
     poses = np.zeros((3, 3))

@@ -163,7 +163,7 @@ def score_relations(log: ScanLog, relations: Relations, config: SlamConfig) -> d
     from .metrics import relation_errors
 
     result, wall, cpu = _timed_run(log, config)
-    out: dict[str, Any] = dict(relation_errors(result.stamps_s, result.pose, relations).summary())
+    out: dict[str, Any] = dict(relation_errors(result.stamps_s, result.pose, relations, mount=log.laser_mount()).summary())
     out.update(wall_s=wall, cpu_s=cpu, result=result)
     return out
 

@@ -59,7 +59,7 @@ def load_log(path: str | os.PathLike[str], angle_convention: str | None = None, 
 def _scores(log: ScanLog, poses: Any, relations_path: str | os.PathLike[str]) -> dict[str, Any]:
     from .metrics import read_relations, relation_errors
 
-    errors = relation_errors(log.stamps_s, poses, read_relations(Path(relations_path)))
+    errors = relation_errors(log.stamps_s, poses, read_relations(Path(relations_path)), mount=log.laser_mount())
     out: dict[str, Any] = dict(errors.summary())
     return out
 

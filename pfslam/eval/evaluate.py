@@ -3,6 +3,11 @@
 ::
 
     pfslam evaluate --relations intel.relations --trajectory out/trajectory.tum [--json scores.json]
+    pfslam evaluate --relations fr079.relations --trajectory out/trajectory.tum --mount 0.04 0 0
+
+The relations are motions of the laser; ``pfslam run`` writes the base's poses, so a laser mounted off
+the base needs ``--mount`` (the laser's ``x y yaw`` in the base frame, as ``pfslam info LOG`` prints it;
+:func:`pfslam.eval.metrics.relation_errors`). ``pfslam run --relations`` applies the log's own mount.
 
 Prints the mean ± std of the translational (m) and rotational (deg) relation errors, their squared
 forms, and how many relations were used and missing (stamps not in the trajectory).
@@ -28,15 +33,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--relations", required=True, type=Path, help="benchmark relations file (t1 t2 x y z roll pitch yaw)")
     parser.add_argument("--trajectory", required=True, type=Path, help="estimated trajectory, TUM format")
     parser.add_argument("--json", type=Path, default=None, help="also write the scores to this JSON file")
+    parser.add_argument("--mount", type=float, nargs=3, default=None, metavar=("X_M", "Y_M", "YAW_RAD"),
+                        help="the laser's pose in the trajectory's frame (the relations are the laser's motions); "
+                             "default: the trajectory is the laser's")
     parser.add_argument(
         "--stamp-tol", type=float, default=1e-4, help="largest stamp difference (s) that counts as the same scan (default 1e-4)"
     )
 
 
 def evaluate_files(
-    relations: Path, trajectory: Path, stamp_tol_s: float = 1e-4, report: dict | None = None
+    relations: Path, trajectory: Path, stamp_tol_s: float = 1e-4, report: dict | None = None,
+    mount: tuple[float, float, float] | None = None,
 ) -> dict[str, float | int]:
     """Relation scores of a TUM trajectory file (the keys of :meth:`RelationErrors.summary`).
+
+    ``mount``: the laser's pose ``(x_m, y_m, yaw_rad)`` in the trajectory's frame
+    (:func:`~pfslam.eval.metrics.relation_errors`); ``None``: the trajectory is the laser's.
 
     ``report``, when given, receives ``non_unit_quaternions`` (:func:`pfslam.export.read_tum`) and
     ``median_stamp_offset_s``: the median distance from a relation stamp to the nearest trajectory stamp
@@ -52,7 +64,9 @@ def evaluate_files(
         i = np.clip(np.searchsorted(order, q), 1, len(order) - 1) if len(order) > 1 else np.zeros(len(q), int)
         near = np.minimum(np.abs(order[i] - q), np.abs(order[np.maximum(i - 1, 0)] - q))
         report["median_stamp_offset_s"] = float(np.median(near))
-    return relation_errors(stamps, poses, rel, stamp_tol_s=stamp_tol_s).summary()
+    if mount is not None and not all(math.isfinite(v) for v in mount):
+        raise InputError(f"--mount must be three finite numbers (x_m y_m yaw_rad), got {mount!r}")
+    return relation_errors(stamps, poses, rel, stamp_tol_s=stamp_tol_s, mount=mount).summary()
 
 
 def evaluation_warnings(scores: dict[str, float | int], report: dict, what: str, stamp_tol_s: float) -> list[str]:
@@ -103,7 +117,7 @@ def _json_value(v: object) -> object:
 def main(args: argparse.Namespace) -> int:
     """Run ``pfslam evaluate``; exit status 1 when no relation could be scored."""
     report: dict = {}
-    scores = evaluate_files(args.relations, args.trajectory, args.stamp_tol, report)
+    scores = evaluate_files(args.relations, args.trajectory, args.stamp_tol, report, mount=args.mount)
     warnings = evaluation_warnings(scores, report, str(args.trajectory), args.stamp_tol)
     for w in warnings:
         print(f"pfslam: warning: {w}", file=sys.stderr)

@@ -472,6 +472,7 @@ def relation_errors(
     poses: ArrayLike,
     relations: Relations,
     stamp_tol_s: float = 1e-4,
+    mount: ArrayLike | None = None,
 ) -> RelationErrors:
     """Score estimated poses with the benchmark relations (Kümmerle et al. 2009).
 
@@ -481,12 +482,24 @@ def relation_errors(
     ``|wrap(yaw_est − yaw)|`` (deg). Relations whose stamps are not found are counted in ``missing``,
     never silently dropped.
 
+    **The relations are motions of the laser**, not of the robot's base: they were found by matching
+    the laser's scans by hand, between the laser poses of the CARMEN logs. Where the laser sits off the
+    base (FR079: 0.04 m ahead), a turn on the spot moves the laser by ``2 · 0.04 · sin(Δθ / 2)`` and
+    the base not at all, so base poses scored against them carry an error that grows with the turn:
+    ``mount`` composes every pose with the laser's mount first, ``p ⊕ mount``. Measured on FR079 (one
+    particle of the ``rbpf`` profile, seed 0), the mean error of the base poses composed with
+    ``[x, 0, 0]``: 0.0556 m at x = 0, 0.0450 at 0.02, 0.0372 at 0.04 (the bag's mount), 0.0354 at 0.05,
+    0.0365 at 0.07; its relations that turn by more than 1.5 rad scored 0.113 m as base poses, those
+    that turn under 0.1 rad 0.028. Intel and MIT CSAIL have no offset (their minimum is within 0.01 m
+    of 0).
+
     Parameters
     ----------
     stamps_s : (K,) array_like of float
         Stamps of the estimated poses, seconds, strictly increasing.
     poses : (K, 3) array_like of float
-        Estimated poses, any fixed frame (relations are frame-free).
+        Estimated poses, any fixed frame (relations are frame-free): the laser's, or the base's with
+        ``mount``.
     relations : Relations
     stamp_tol_s : float
         Largest stamp difference that counts as "the same scan". The default 0.1 ms is needed: the
@@ -494,6 +507,9 @@ def relation_errors(
         ``1134864646.324203``), so 1052 of their 1172 relations match no scan within 1 µs. The
         nearest scan stamp is taken; relations where a second scan stamp also lies within the
         tolerance are counted in ``ambiguous`` (Intel has scans 6 µs apart).
+    mount : (3,) array_like of float, optional
+        The laser's pose in the frame of ``poses``, ``[x_m, y_m, yaw_rad]``
+        (:meth:`pfslam.logs.ScanLog.laser_mount`); ``None``: ``poses`` are the laser's already.
 
     Returns
     -------
@@ -505,9 +521,23 @@ def relation_errors(
     >>> err = relation_errors([0.0, 1.0], [[0.0, 0.0, 0.0], [1.0, 0.2, np.radians(3.0)]], rel)
     >>> round(float(err.trans_m[0]), 6), round(float(err.rot_deg[0]), 6), err.used, err.missing
     (0.2, 3.0, 1, 0)
+
+    A base that turns half a circle on the spot, its laser 0.04 m ahead: the laser moved 0.08 m.
+
+    >>> rel = Relations(np.array([0.0]), np.array([1.0]), np.array([[-0.08, 0.0, np.pi]]))
+    >>> base = [[0.0, 0.0, 0.0], [0.0, 0.0, np.pi]]
+    >>> round(float(relation_errors([0.0, 1.0], base, rel).trans_m[0]), 6)
+    0.08
+    >>> round(float(relation_errors([0.0, 1.0], base, rel, mount=[0.04, 0.0, 0.0]).trans_m[0]), 6)
+    0.0
     """
     st = np.asarray(stamps_s, dtype=np.float64)
     p = _poses(poses, "poses")
+    if mount is not None:
+        m = np.asarray(mount, dtype=np.float64)
+        if m.shape != (3,) or not np.all(np.isfinite(m)):
+            raise ValueError(f"mount must be a finite [x_m, y_m, yaw_rad], got {m!r}")
+        p = se2_compose(p, m)
     if st.shape != (len(p),):
         raise ValueError(f"stamps_s has shape {st.shape}, expected ({len(p)},) to match poses")
     if len(st) > 1 and not np.all(np.diff(st) > 0):
