@@ -82,8 +82,12 @@ BENCHMARK = SCANMATCH.with_({
 # updates skipped whose scan fits no pose in the window (rbpf.min_fit_ratio: Intel's stale scans) when a
 # pose out to ±60° fits it twice as well (rbpf.stale_search_yaw_rad: "stale" by comparison), and each
 # particle's climb kept inside the window's box about its start (rbpf.proposal.climb_box).
-# Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py):
-#   Intel 0.0288 / 0.0290 / 0.0281   FR079 0.0568 / 0.0558 / 0.0564   MIT CSAIL 0.0320 / 0.0327 / 0.0326
+# Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py), scored on the laser's poses:
+#   Intel 0.0288 / 0.0290 / 0.0281   FR079 0.0374 / 0.0371 / 0.0377   MIT CSAIL 0.0320 / 0.0327 / 0.0326
+# FR079's numbers below (and every FR079 number measured before 2026-12-21) score the base's poses, 0.04 m
+# behind the laser whose motions the relations are (pfslam.eval.metrics.relation_errors, mount): the
+# same runs scored on the laser give 0.0568 / 0.0558 / 0.0564 -> 0.0374 / 0.0371 / 0.0377. Intel's and MIT
+# CSAIL's lasers sit on the base: their numbers are the same either way.
 #   by the fraction alone (before the comparison): Intel 0.0291 / 0.0290 / 0.0282, FR079 0.0568 / 0.0558 /
 #   0.0564, MIT CSAIL 0.0322 / 0.0327 / 0.0337; and Intel broke 1 run in 12 (5 particles, seed 1: 0.445 m;
 #   with the comparison 0.0344)
@@ -94,12 +98,14 @@ BENCHMARK = SCANMATCH.with_({
 #   without min_fit_ratio (unbounded): Intel 0.0277 / 0.715 / 0.0275 (seed 1 broke at scans 9303-9305),
 #   FR079 0.0566 / 0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel
 #   0.547 / 0.0247 / 0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061)
-# Medians beat `benchmark` (0.046 / 0.061 / 0.036) on all three, so it is the default of `pfslam run --log`.
+# Medians beat `benchmark` (0.046 / 0.061 / 0.036, FR079 as the base) on all three, so it is the default of
+# `pfslam run --log`.
 # Speed: Intel, 30 particles, two threads, quiet machine, three runs back to back: 38.3 / 39.7 / 43.8 s of
 # wall time for its 2691 s (68x real time, median); writes 17 s, climb 10, window 7 (the maps of a scan
 # written at once, pfslam.maps.TiledMaps.parallel_writes: back to back on a loaded machine, the writes took
 # 39.0 s one map after the other and 22.5 s at once).
-# Not yet met: FR079 <= 0.055 (issue 10). Particles 1 / 5 / 30 / 100 and each constant at x0.5 / x2:
+# Issue 10's targets (Intel <= 0.040, FR079 <= 0.055, MIT CSAIL <= 0.035 m) are met on the medians.
+# Particles 1 / 5 / 30 / 100 and each constant at x0.5 / x2:
 # sweeps/rbpf_particles.toml and sweeps/rbpf_sensitivity.toml, read in sweeps/results/*/README.md.
 RBPF = SlamConfig(
     particles=30,
@@ -123,11 +129,18 @@ RBPF = SlamConfig(
 # data_4, simulator seed 0: first 15000 scans 1.32 -> 0.19 m, whole 16.9 -> 0.25 m (final pose 3 cm
 # off), in 116 s instead of ~1000 (a lost filter had kept opening tiles). On the planar logs the prior
 # costs: Intel seed 0 0.0287 -> 0.0341 m alone and broke it with the box (1.07 m), so `rbpf` climbs
-# the likelihood. All five sets x simulator seeds 0-2 (sweeps/results/rbpf_thor/): data_2 and two of
-# data_3's seeds meet issue 10's 0.05 m; data_0 (1.2-1.4 m: its long corridors come out short), data_1
-# (0.34-0.65) and data_4 (0.25 / 0.34 / 1.47, target 0.15) do not. Experimental, not a default.
+# the likelihood. data_0 still came out 1.2-1.4 m off: its corridors short. The field then keeps every
+# cell ever hit (rbpf.min_hit_ratio None, `rbpf`'s 0.3 off): the tilted lidar meets the world at 0.1-1.5 m,
+# and beams that pass over a low obstacle (data_0's 0.6 m wall along its right-hand corridor) counted
+# misses on the cells lower beams hit, so the field lost it, and two end points on it pulled the window
+# 0.4 m back per update (a gain of 28 against the motion prior's cap of ~12). All five sets x simulator
+# seeds 0-2 (sweeps/results/rbpf_thor/), ATE (m): data_0 0.033 / 0.122 / 0.040 (before 1.41 / 1.38 /
+# 1.19), data_1 0.038 / 0.084 / 0.100 (0.53 / 0.34 / 0.65), data_2 0.031 / 0.024 / 0.032, data_3 0.065 /
+# 0.026 / 0.034 (2.82 / 0.037 / 0.036), data_4 0.471 / 0.295 / 0.054 (0.250 / 0.338 / 1.47; target 0.15,
+# F1 0.85): 9 of issue 10's 15 cells met, against 5. Experimental, not a default.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True,
+                        "rbpf.min_hit_ratio": None,
                         "rbpf.stale_search_yaw_rad": 0.0})  # measured with the fraction alone (not yet with the comparison)
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
@@ -196,6 +209,7 @@ REASONS["rbpf-thor"] = {
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
 }
 del REASONS["rbpf-thor"]["rbpf.stale_search_yaw_rad"]  # rbpf-thor keeps the fraction alone (not re-measured)
+del REASONS["rbpf-thor"]["rbpf.min_hit_ratio"]  # every cell ever hit stays in the field (the comment above RBPF_THOR)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
 departure of every profile has a reason here, and nothing else does."""
@@ -206,7 +220,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, the climb held by the odometry (experimental)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, every cell ever hit kept, the climb held by the odometry (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 

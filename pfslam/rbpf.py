@@ -57,6 +57,11 @@ through every update (each particle's whole path is recoverable), and :meth:`Rbp
 
 :func:`run_log` is a thin driver over a :class:`~pfslam.logs.log.ScanLog` (the scan classification of
 :mod:`pfslam.slam`) that returns the pose at every scan for scoring (:mod:`pfslam.eval.benchmark`).
+
+**FR079's numbers in these docstrings** were measured before 2026-12-21 on the base's poses, 0.04 m
+behind the laser whose motions the relations are (:func:`pfslam.eval.metrics.relation_errors`,
+``mount``); scored on the laser, the same runs come out about 0.019 m lower (the profile's seeds 0 / 1 / 2:
+0.0568 / 0.0558 / 0.0564 → 0.0374 / 0.0371 / 0.0377 m). Intel's and MIT CSAIL's lasers sit on the base.
 """
 
 from __future__ import annotations

@@ -193,6 +193,27 @@ def test_chapter_page_embeds_its_widget_state(built: Path, name: str) -> None:
             assert f">{first}<" not in html
 
 
+ANIMATION_FRAME = re.compile(r'frames\[\d+\]\s*=\s*"data:image/png;base64,([A-Za-z0-9+/=\\n]{40,})')
+
+
+def test_the_maps_of_the_animations_are_at_least_1000_px_wide(built: Path) -> None:
+    """Issue 12, item 7: maps at least 1,000 px wide, in the players too (matplotlib's to_jshtml frames)."""
+    import base64
+    import struct
+
+    pages = 0
+    for page in sorted((built / "_generated").glob("*.html")):
+        frames = ANIMATION_FRAME.findall(page.read_text())
+        if not frames:
+            continue
+        pages += 1
+        head = base64.b64decode(frames[0].replace("\\n", "")[:64])
+        assert head[:8] == b"\x89PNG\r\n\x1a\n", page.name
+        width = struct.unpack(">I", head[16:20])[0]
+        assert width >= 1000, f"{page.name}: an animation's frames are {width} px wide"
+    assert pages >= 4, "the chapters 4, 6, 8 and 9 each play an animation"
+
+
 def test_report_runs_cover_every_data_set_and_variant(tmp_path: Path) -> None:
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_markdown_cell("# Filter")])
     nb.metadata["pfslam"] = {"report_datasets": ["data_0", "data_4"],
