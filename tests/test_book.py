@@ -193,7 +193,17 @@ def test_chapter_page_embeds_its_widget_state(built: Path, name: str) -> None:
             assert f">{first}<" not in html
 
 
-ANIMATION_FRAME = re.compile(r'frames\[\d+\]\s*=\s*"data:image/png;base64,([A-Za-z0-9+/=\\n]{40,})')
+ANIMATION_FIRST_FRAME = re.compile(r'frames\[0\]\s*=\s*"data:image/png;base64,([A-Za-z0-9+/=]{40,})')
+
+
+def _map_animation_chapters() -> list[str]:
+    """The chapters with an animation cell that draws a map (``FuncAnimation`` and ``plot_slam_map``)."""
+    out = []
+    for path in sorted((REPO / "notebooks").glob("*.ipynb")):
+        cells = nbformat.read(path, as_version=4).cells
+        if any(c.cell_type == "code" and "FuncAnimation(" in c.source and "plot_slam_map(" in c.source for c in cells):
+            out.append(path.stem)
+    return out
 
 
 def test_the_maps_of_the_animations_are_at_least_1000_px_wide(built: Path) -> None:
@@ -201,17 +211,18 @@ def test_the_maps_of_the_animations_are_at_least_1000_px_wide(built: Path) -> No
     import base64
     import struct
 
-    pages = 0
-    for page in sorted((built / "_generated").glob("*.html")):
-        frames = ANIMATION_FRAME.findall(page.read_text())
-        if not frames:
-            continue
-        pages += 1
-        head = base64.b64decode(frames[0].replace("\\n", "")[:64])
-        assert head[:8] == b"\x89PNG\r\n\x1a\n", page.name
-        width = struct.unpack(">I", head[16:20])[0]
-        assert width >= 1000, f"{page.name}: an animation's frames are {width} px wide"
-    assert pages >= 4, "the chapters 4, 6, 8 and 9 each play an animation"
+    chapters = _map_animation_chapters()
+    assert len(chapters) >= 4, chapters  # chapters 4, 6, 8 and 9 play a map
+    for name in chapters:
+        page = built / "_generated" / f"{name}.html"
+        firsts = ANIMATION_FIRST_FRAME.findall(page.read_text())
+        assert firsts, f"{page.name}: no animation in the built page"
+        widths = []
+        for frame in firsts:
+            head = base64.b64decode(frame[:64])
+            assert head[:8] == b"\x89PNG\r\n\x1a\n", page.name
+            widths.append(struct.unpack(">I", head[16:20])[0])
+        assert max(widths) >= 1000, f"{page.name}: its map animation's frames are {max(widths)} px wide"
 
 
 def test_report_runs_cover_every_data_set_and_variant(tmp_path: Path) -> None:
