@@ -98,8 +98,8 @@ BENCHMARK = SCANMATCH.with_({
 #   without min_fit_ratio (unbounded): Intel 0.0277 / 0.715 / 0.0275 (seed 1 broke at scans 9303-9305),
 #   FR079 0.0566 / 0.0562 / 0.0561, MIT CSAIL 0.0328 / 0.0323 / 0.0326; without the hit ratio too: Intel
 #   0.547 / 0.0247 / 0.0240, FR079 0.0643 / 0.0631 / 0.0631 (above benchmark's 0.061)
-# Medians beat `benchmark` (0.046 / 0.061 / 0.036, FR079 as the base) on all three, so it is the default of
-# `pfslam run --log`.
+# Medians beat `benchmark` (0.046 / 0.043 / 0.036, the report's chapter 8 on 2026-12-21; FR079 0.061 as the
+# base) on all three, so it is the default of `pfslam run --log`.
 # Speed: Intel, 30 particles, two threads, quiet machine, three runs back to back: 38.3 / 39.7 / 43.8 s of
 # wall time for its 2691 s (68x real time, median); writes 17 s, climb 10, window 7 (the maps of a scan
 # written at once, pfslam.maps.TiledMaps.parallel_writes: back to back on a loaded machine, the writes took
