@@ -490,8 +490,11 @@ def relation_errors(
     particle of the ``rbpf`` profile, seed 0), the mean error of the base poses composed with
     ``[x, 0, 0]``: 0.0556 m at x = 0, 0.0450 at 0.02, 0.0372 at 0.04 (the bag's mount), 0.0354 at 0.05,
     0.0365 at 0.07; its relations that turn by more than 1.5 rad scored 0.113 m as base poses, those
-    that turn under 0.1 rad 0.028. Intel and MIT CSAIL have no offset (their minimum is within 0.01 m
-    of 0).
+    that turn under 0.1 rad 0.028. Intel's and MIT CSAIL's bags give no mount, and they are scored
+    with none; the same sweep puts their minimum at x = −0.03 m (Intel: 0.0258 against 0.0293 at 0)
+    and −0.015 m (MIT CSAIL: 0.0324 against 0.0331), and FR079's at 0.055 rather than the mount's
+    0.04: a residual of 1.5–3 cm that no log states, left alone (a value fitted on the scored logs
+    would be tuning).
 
     Parameters
     ----------
