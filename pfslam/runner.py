@@ -233,7 +233,7 @@ def run_metrics(
         m["dr_final_pose_error_m"] = final_pose_error(dr, true_pose)[0]
 
     if relations is not None:  # benchmark relations are motions of the laser: the base poses go there first
-        mount = log.laser_mount() if log.robot.has_joints is False else None  # a head lidar has no fixed mount: body
+        mount = log.laser_mount()  # None for a head lidar: the body's poses
         m["relations_laser_mount"] = None if mount is None else [float(v) for v in mount]
         m.update(relation_errors(stamps, est, relations, mount=mount).summary())
         drs = relation_errors(stamps, dr, relations, mount=mount).summary()

@@ -61,11 +61,12 @@ def main() -> int:
         log_path, rel_path = _freiburg_paths(name, None)
         log = load_log(log_path)
         rel = read_relations(rel_path)
+        mount = log.laser_mount()
+        assert mount is not None  # a planar log
+        if mount[1] != 0.0 or mount[2] != 0.0:
+            raise SystemExit(f"{name}: the LaMa driver takes a mount ahead of the base only, got {mount}")
         for seed in a.seeds:
             prefix = a.out / f"{name}-s{seed}"
-            mount = log.laser_mount()
-            if mount[1] != 0.0 or mount[2] != 0.0:
-                raise SystemExit(f"{name}: the LaMa driver takes a mount ahead of the base only, got {mount}")
             lm = run_lama(a.lama, a.texts / f"{name}.txt", prefix, seed, a.particles, float(mount[0]))
             # both systems give the base's poses; both are scored as the laser's (the relations' frame)
             lama_err = evaluate_files(rel_path, Path(f"{prefix}.final.tum"), mount=tuple(mount))["relations_trans_mean_m"]
@@ -76,7 +77,7 @@ def main() -> int:
             t0, c0 = time.perf_counter(), time.process_time()
             res = run_log(log, cfg, seed=seed, odom_time_offset_s="auto")
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            err = relation_errors(log.stamps_s, res.pose, rel, mount=log.laser_mount()).summary()["relations_trans_mean_m"]
+            err = relation_errors(log.stamps_s, res.pose, rel, mount=mount).summary()["relations_trans_mean_m"]
             print(json.dumps({"log": name, "seed": seed, "system": "pfslam rbpf", "particles": a.particles,
                               "trans_mean_m": round(float(err), 4), "wall_s": round(wall, 1), "cpu_s": round(cpu, 1),
                               "realtime": round(log.duration_s / wall, 1), "realtime_cpu": round(log.duration_s / cpu, 1)}),

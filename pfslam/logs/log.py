@@ -113,21 +113,14 @@ class ScanLog:
         d[1:] = se2_relative(self.odom_pose[:-1], self.odom_pose[1:])
         return d
 
-    def laser_mount(self) -> F64:
+    def laser_mount(self) -> F64 | None:
         """``(3,)`` the laser's fixed planar pose in the body frame, ``[x_m, y_m, yaw_rad]``
         (:meth:`pfslam.robot.PlanarLaser.mount_pose`): what the benchmark relations need
-        (:func:`pfslam.eval.metrics.relation_errors`, ``mount``).
-
-        Raises
-        ------
-        ValueError
-            For a head-mounted lidar (THOR), whose pose in the body frame moves with the joints.
+        (:func:`pfslam.eval.metrics.relation_errors`, ``mount``). ``None`` for a head-mounted lidar
+        (THOR), whose pose in the body frame moves with the joints: relations are then the body's.
         """
         mount = getattr(self.robot, "mount_pose", None)
-        if mount is None:
-            raise ValueError(f"{self.name}: the lidar of {type(self.robot).__name__} has no fixed planar mount")
-        out: F64 = mount()
-        return out
+        return None if mount is None else mount()
 
     def slice(self, start: int, stop: int | None = None) -> ScanLog:
         """The scans ``start:stop`` as a new log (odometry kept in the same frame)."""
