@@ -19,9 +19,14 @@ both the weights and the map; no-return beams only clear.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
+import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -281,6 +286,7 @@ def map_from_poses(
     scans: Iterable[int],
     config: SlamConfig | None = None,
     snapshot_scans: Iterable[int] | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
 ) -> tuple[LogOddsMap, list[Snapshot]]:
     """Mapping with known poses: the scans ``scans`` of ``log``, in that order, each placed at its pose.
 
@@ -302,6 +308,11 @@ def map_from_poses(
         ``SlamConfig()``.
     snapshot_scans : iterable of int, optional
         Scan indices after whose update to keep a copy of the map.
+    cache_dir : path-like, optional
+        Keep the map in this folder, under a key of everything it depends on (the log's ranges, joints,
+        angles and robot, the poses, the scans, the ``scan`` and ``map`` settings, and the source of the
+        package), and read it from there when asked again: the report's chapter 7 asks for the same
+        map from true poses in several runs of a data set. Not with ``snapshot_scans``.
 
     Returns
     -------
@@ -313,6 +324,16 @@ def map_from_poses(
     p = np.asarray(poses, dtype=np.float64)
     if p.shape != (len(log), 3):
         raise ValueError(f"{log.name}: poses must have shape ({len(log)}, 3), one per scan, got {p.shape}")
+    if cache_dir is not None:
+        if snapshot_scans is not None:
+            raise ValueError("map_from_poses: cache_dir keeps the final map only, not snapshots")
+        order = np.fromiter((int(k) for k in scans), dtype=np.int64)
+        path = Path(cache_dir) / f"map-from-poses-{_map_key(log, p, order, cfg)}.npz"
+        if path.exists():
+            return _load_map(path, cfg), []
+        grid_map, _ = map_from_poses(log, p, order, cfg)
+        _save_map(path, grid_map)
+        return grid_map, []
     wanted = set() if snapshot_scans is None else {int(k) for k in snapshot_scans}
     grid_map = LogOddsMap.from_config(cfg.map)
     classifier = classifier_for(log, cfg.scan)
@@ -325,3 +346,50 @@ def map_from_poses(
         if k in wanted:
             snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
     return grid_map, snapshots
+
+
+def _package_source_sha256() -> str:
+    """Hex sha256 of every ``.py`` file of the package (a cached map is stale after any code change)."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent
+    for f in sorted(root.rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()
+
+
+def _map_key(log: ScanLog, poses: F64, scans: NDArray[np.int64], cfg: SlamConfig) -> str:
+    """Hex sha256 of everything :func:`map_from_poses` reads."""
+    h = hashlib.sha256()
+    for a in (log.ranges_m, log.angles_rad, log.joints_rad, poses, scans):
+        h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
+    doc = {"robot": repr(log.robot), "range_m": [log.range_min_m, log.range_max_m], "shape": list(log.ranges_m.shape),
+           "settings": {k: v for k, v in cfg.to_dict().items() if k in ("scan", "map")},
+           "code": _package_source_sha256()}
+    h.update(json.dumps(doc, sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+def _save_map(path: Path, grid_map: LogOddsMap) -> None:
+    """Write the map's log-odds and grid; atomically (another process may be writing the same key)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    s = grid_map.spec
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, logodds=grid_map.logodds, grid=np.array([s.resolution_m, s.x_min_m, s.y_min_m, s.rows, s.cols]),
+                     grow_count=grid_map.grow_count)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _load_map(path: Path, cfg: SlamConfig) -> LogOddsMap:
+    with np.load(path) as z:
+        res, x0, y0, rows, cols = z["grid"].tolist()
+        spec = GridSpec(res, x0, y0, int(rows), int(cols))
+        grid_map = LogOddsMap.from_config(cfg.map, spec)
+        grid_map.logodds[:] = z["logodds"]
+        grid_map.grow_count = int(z["grow_count"])
+    np.greater(grid_map.logodds, np.float32(grid_map.occupied_threshold), out=grid_map.occupied.view(bool))
+    return grid_map

@@ -125,3 +125,28 @@ def test_map_from_poses_needs_one_pose_per_scan(thor):
     log, true = thor
     with pytest.raises(ValueError, match=r"poses must have shape \(40, 3\)"):
         map_from_poses(log, true[:10], [0])
+
+
+def test_a_cached_map_from_poses_is_the_same_map_and_a_change_of_input_is_another(thor, tmp_path):
+    log, true = thor
+    cfg = SlamConfig()
+    scans = range(0, len(log), 3)
+    ref, _ = map_from_poses(log, true, scans, cfg)
+    made, _ = map_from_poses(log, true, scans, cfg, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("*.npz"))) == 1
+    read, _ = map_from_poses(log, true, scans, cfg, cache_dir=tmp_path)
+    for m in (made, read):
+        assert m.spec == ref.spec and m.grow_count == ref.grow_count
+        assert np.array_equal(m.logodds, ref.logodds) and np.array_equal(m.occupied_flat, ref.occupied_flat)
+    # each thing the map depends on makes another entry, not a stale hit
+    moved = true.copy()
+    moved[5, 0] += 0.01
+    other_ranges = replace(log, ranges_m=np.where(np.arange(log.ranges_m.shape[1]) == 3, np.nan, log.ranges_m).astype(np.float32))
+    for args in ((log, moved, scans, cfg), (log, true, range(0, len(log), 2), cfg), (other_ranges, true, scans, cfg),
+                 (log, true, scans, cfg.with_({"map": {"logodds_step": 1.0}}))):
+        got, _ = map_from_poses(*args, cache_dir=tmp_path)
+        fresh, _ = map_from_poses(*args)
+        assert np.array_equal(got.logodds, fresh.logodds)
+    assert len(list(tmp_path.glob("*.npz"))) == 5
+    with pytest.raises(ValueError, match="not snapshots"):
+        map_from_poses(log, true, scans, cfg, snapshot_scans=[0], cache_dir=tmp_path)
