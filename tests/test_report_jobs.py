@@ -74,3 +74,36 @@ def test_a_job_that_reads_another_starts_after_it_even_side_by_side(tmp_path: Pa
     assert sorted(times) == sorted(cpu) == ["reader", "writer"]
     assert outputs.load_metrics(tmp_path / "r")["read"] == 42.0
     assert all(c > 0 for c in cpu.values())  # the kernels' CPU time is counted
+
+
+def test_the_next_job_is_the_one_with_the_longest_expected_path_to_the_end(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    shipped = tmp_path / "expected.json"
+    shipped.write_text(json.dumps({"short": {"wall_s": 10}, "long": {"wall_s": 100}, "reader": {"wall_s": 95},
+                                   "middle": {"wall_s": 50}}))
+    monkeypatch.setattr(report, "EXPECTED_TIMINGS", shipped)
+    layout = report.Layout(tmp_path)  # no build/executed/timings.json here: the shipped times decide
+    chapter = report.Chapter.from_notebook(_chapter(tmp_path, "any", "x = 1").source)
+
+    def job(label: str, reads: tuple[Path, ...] = ()) -> report.Job:
+        return report.Job(chapter, tmp_path / f"{label}.ipynb", tmp_path / label, {"dataset": label}, label, reads)
+
+    jobs = [job("short"), job("middle"), job("long"), job("reader", (tmp_path / "short",)), job("unknown")]
+    assert report.expected_wall_s(layout, jobs) == [10, 50, 100, 95, 72.5]  # unknown: the median of the known
+    # short (10 s) is on the way to reader (95 s): 105 s to the end from it, more than long's 100
+    order: list[str] = []
+    monkeypatch.setattr(report, "_run_job", lambda layout, job, force, env: order.append(job.label) or (1.0, 1.0))
+    report.run_jobs(layout, jobs, workers=1, log=lambda _: None)
+    assert order == ["short", "long", "reader", "unknown", "middle"]
+    # this machine's last run, when there is one, wins over the shipped times
+    (layout.executed).mkdir(parents=True)
+    (layout.executed / report.TIMINGS_FILE).write_text(json.dumps({"middle": {"wall_s": 500, "cpu_s": 1}}))
+    order.clear()
+    report.run_jobs(layout, jobs, workers=1, log=lambda _: None)
+    assert order[0] == "middle"
+
+
+def test_the_shipped_expected_times_name_every_report_execution() -> None:
+    layout = report.Layout(REPO)
+    labels = {j.label for j in report.book_jobs(layout, log=lambda *_: None) + report.report_jobs(layout)}
+    shipped = json.loads(report.EXPECTED_TIMINGS.read_text())
+    assert labels <= set(shipped), f"refresh {report.EXPECTED_TIMINGS} from build/executed/timings.json: {sorted(labels - set(shipped))}"

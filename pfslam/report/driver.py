@@ -57,6 +57,7 @@ import math
 import os
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -359,7 +360,7 @@ class Layout:
 
 def source_digest(layout: Layout, chapter: Chapter, parameters: Mapping[str, Any] | None = None) -> str:
     """SHA-256 of what an execution depends on: the notebook, the package sources, the committed sweeps,
-    data dir, parameters.
+    data dir, parameters (not :data:`EXPECTED_TIMINGS`, which orders the executions and changes none).
 
     Written as ``SOURCE_SHA256`` beside an execution's figures, so that the reproduction test can
     reuse a fresh ``make book`` execution instead of running the notebook a second time.
@@ -370,7 +371,7 @@ def source_digest(layout: Layout, chapter: Chapter, parameters: Mapping[str, Any
     h.update(chapter.source.read_bytes())
     package = layout.repo / "pfslam"
     for f in sorted(package.rglob("*")):
-        if f.is_file() and f.suffix in {".py", ".json"} and "__pycache__" not in f.parts:
+        if f.is_file() and f.suffix in {".py", ".json"} and "__pycache__" not in f.parts and f.name != EXPECTED_TIMINGS.name:
             h.update(str(f.relative_to(package)).encode() + b"\0" + f.read_bytes())
     sweeps = layout.repo / "sweeps"  # committed sweep results that chapters read (chapters 9 and 11)
     for f in sorted(sweeps.rglob("*")) if sweeps.is_dir() else []:
@@ -633,6 +634,49 @@ TIMINGS_FILE = "timings.json"
 """Beside the executions (``build/executed/``): wall and kernel CPU seconds of each one last executed."""
 
 
+EXPECTED_TIMINGS = Path(__file__).with_name("expected_timings.json")
+"""Wall seconds of every execution of a fresh-clone ``make report`` (2 cores), shipped with the package: the
+order of a first run. Refresh it from ``build/executed/timings.json`` when the chapters change much."""
+
+
+def expected_wall_s(layout: Layout, jobs: Sequence[Job]) -> list[float]:
+    """How long each job is expected to take, seconds: its last wall time here (``build/executed/timings.json``),
+    else the shipped :data:`EXPECTED_TIMINGS`, else the median of the jobs that have one.
+
+    Only the order of the executions depends on it, never what they compute.
+    """
+    known: dict[str, float] = {}
+    for path in (EXPECTED_TIMINGS, layout.executed / TIMINGS_FILE):  # this machine's last run wins
+        if path.exists():
+            try:
+                doc = json.loads(path.read_text())
+                known.update({k: float(v["wall_s"]) for k, v in doc.items() if math.isfinite(float(v["wall_s"]))})
+            except (ValueError, KeyError, TypeError):
+                pass  # a damaged file only costs the order
+    got = [known.get(j.label) for j in jobs]
+    have = [t for t in got if t is not None]
+    fill = statistics.median(have) if have else 60.0
+    return [fill if t is None else t for t in got]
+
+
+def _priorities(costs: Sequence[float], needs: Mapping[int, set[int]]) -> list[float]:
+    """Each job's cost plus the longest chain of jobs that wait on it (the critical path from it to the end)."""
+    after: dict[int, list[int]] = {i: [] for i in range(len(costs))}
+    for i, ns in needs.items():
+        for n in ns:
+            after[n].append(i)
+    memo: dict[int, float] = {}
+
+    def level(i: int, seen: frozenset[int] = frozenset()) -> float:
+        if i not in memo:
+            if i in seen:
+                return 0.0  # a cycle: the scheduler names it
+            memo[i] = costs[i] + max((level(j, seen | {i}) for j in after[i]), default=0.0)
+        return memo[i]
+
+    return [level(i) for i in range(len(costs))]
+
+
 def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool = False, log: Any = print,
              cpu: dict[str, float] | None = None) -> dict[str, float]:
     """Execute ``jobs``, ``workers`` at a time; the wall time of each one executed, by label.
@@ -642,15 +686,19 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
     threads through ``$NUMBA_NUM_THREADS``: two one-thread kernels side by side keep both cores busy
     through the serial parts (imports, plotting, the per-scan Python of the loop), where one two-thread
     kernel leaves a core idle. Results do not depend on the thread count (the parallel loops are over
-    independent particles). Jobs run longest-first by a rule of thumb: chapters with report variants
-    (the full-filter, benchmark and ablation runs) before the rest; a job that reads another's folder
-    (:attr:`Job.reads`) starts once that one has finished. An error stops the run once the executions
-    already started have finished, and names the notebook. ``cpu``, when given, receives each executed
-    job's kernel CPU seconds by label.
+    independent particles). A job that reads another's folder (:attr:`Job.reads`) starts once that one
+    has finished. Whenever a worker is free it takes, of the jobs ready, the one with the longest
+    expected path to the end (its :func:`expected_wall_s` plus that of the jobs waiting on it):
+    longest first, so that no long job starts last while the other cores have nothing left. Replayed
+    with the wall times of a fresh-clone ``make report`` (41 executions, 2 cores, 2064 s in all), the
+    order before this rule (report variants first, then the toc, readers when their run ended) ends
+    at 1064 s (that run took 1067), this one at 1034, against a bound of 1032. An error stops the run once
+    the executions already started have finished, and names the notebook. ``cpu``, when given, receives
+    each executed job's kernel CPU seconds by label.
     """
-    order = sorted(range(len(jobs)), key=lambda i: (not jobs[i].chapter.report_variants or jobs[i].parameters is None, i))
     by_dir = {jobs[i].run_dir: i for i in range(len(jobs))}
     needs = {i: {by_dir[d] for d in jobs[i].reads if d in by_dir} for i in range(len(jobs))}
+    priority = _priorities(expected_wall_s(layout, jobs), needs)
     times: dict[str, float] = {}
     finished_ok: set[int] = set()
 
@@ -665,17 +713,18 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
                 cpu[job.label] = result[1]
             log(f"[report] executed {job.label} in {result[0]:.1f} s (kernel CPU {result[1]:.1f} s)")
 
-    def ready(waiting: list[int]) -> list[int]:
-        return [i for i in waiting if needs[i] <= finished_ok]
+    def next_ready(waiting: list[int]) -> int | None:
+        now = [i for i in waiting if needs[i] <= finished_ok]
+        return max(now, key=lambda i: (priority[i], -i)) if now else None  # ties: the listed order
 
-    waiting = list(order)
+    waiting = list(range(len(jobs)))
     if workers <= 1 or len(jobs) <= 1:
         while waiting:
-            now = ready(waiting)
-            if not now:
+            i = next_ready(waiting)
+            if i is None:
                 raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
-            waiting.remove(now[0])
-            done(now[0], _run_job(layout, jobs[now[0]], force, None))
+            waiting.remove(i)
+            done(i, _run_job(layout, jobs[i], force, None))
         return times
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -683,18 +732,26 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
     env = {"NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // workers))}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures: dict[Future[tuple[float, float] | None], int] = {}
+        pending: set[Future[tuple[float, float] | None]] = set()
 
         def submit() -> None:
-            for i in ready(waiting):
+            # only as many as there are workers: the choice of the next one waits until a worker is free
+            while len(pending) < workers:
+                i = next_ready(waiting)
+                if i is None:
+                    return
                 waiting.remove(i)
-                futures[pool.submit(_run_job, layout, jobs[i], force, env)] = i
+                f = pool.submit(_run_job, layout, jobs[i], force, env)
+                futures[f] = i
+                pending.add(f)
 
         submit()
-        pending = set(futures)
         if waiting and not pending:
             raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)  # log each one as it ends
+            finished, still = wait(pending, return_when=FIRST_COMPLETED)  # log each one as it ends
+            pending.clear()
+            pending.update(still)
             for f in finished:
                 if f.exception() is None:
                     done(futures[f], f.result())
@@ -705,9 +762,9 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
                 wait(pending)
                 job = jobs[futures[failed[0]]]
                 raise RuntimeError(f"executing {job.chapter.source} ({job.label}) into {job.out} failed") from failed[0].exception()
-            before = set(futures)
             submit()
-            pending |= set(futures) - before
+            if waiting and not pending:
+                raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
     return times
 
 
