@@ -55,8 +55,9 @@ coverage is the observed share of the true floor cells.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import cv2
@@ -198,8 +199,10 @@ def floor_pixels(depth_m: ArrayLike, calib: dict[str, Any], T_world_depth: Array
 def _floor_samples(T_wd: np.ndarray, frames: np.ndarray, rgb_index: np.ndarray, depth: np.ndarray, rgb: np.ndarray,
                    rays: np.ndarray, A: np.ndarray, fxr: float, fyr: float, cxr: float, cyr: float,
                    zmin: float, zmax: float, floor_h: float, x0: float, y0: float, res: float, rows: int, cols: int,
-                   cell: np.ndarray, colour: np.ndarray, z_out: np.ndarray, frame_out: np.ndarray) -> int:
-    """The floor samples of ``frames`` into ``cell``, ``colour``, ``z_out``, ``frame_out``; returns how many."""
+                   cell: np.ndarray, colour: np.ndarray, z_out: np.ndarray, frame_out: np.ndarray,
+                   height_out: np.ndarray) -> int:
+    """The floor samples of ``frames`` into ``cell``, ``colour``, ``z_out``, ``frame_out`` and ``height_out``
+    (``|z_world|``, which ``floor_h`` bounds); returns how many."""
     hr, wr = rgb.shape[1], rgb.shape[2]
     n = 0
     for f in frames:
@@ -235,6 +238,7 @@ def _floor_samples(T_wd: np.ndarray, frames: np.ndarray, rgb_index: np.ndarray, 
                 colour[n, ch] = rgb[g, v, u, ch]
             z_out[n] = z
             frame_out[n] = f
+            height_out[n] = abs(wz)
             n += 1
     return n
 
@@ -250,6 +254,23 @@ def _accumulate(cell: np.ndarray, colour: np.ndarray, z: np.ndarray, power: floa
             sums[c, ch] += w * colour[i, ch]
         wsum[c] += w
         count[c] += 1
+
+
+@numba.njit(cache=True)
+def _accumulate_heights(cell: np.ndarray, colour: np.ndarray, z: np.ndarray, height: np.ndarray, floor_h: np.ndarray,
+                        power: float, sums: np.ndarray, wsum: np.ndarray, count: np.ndarray) -> None:
+    """:func:`_accumulate` into map ``k`` of the samples with ``height <= floor_h[k]``, every ``k`` in one pass
+    (each weight computed once; the additions of each map in the order of the samples, as alone)."""
+    for i in range(cell.shape[0]):
+        w = float(z[i]) ** -power
+        c = cell[i]
+        for k in range(floor_h.shape[0]):
+            if height[i] > floor_h[k]:  # the kernel's test: floor is |z_world| <= floor_height_m
+                continue
+            for ch in range(3):
+                sums[k, c, ch] += w * colour[i, ch]
+            wsum[k, c] += w
+            count[k, c] += 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -299,7 +320,7 @@ def _frame_setup(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, frames: Ar
 
 def _sample_chunks(rgbd: RgbdLog, T_wd: F64, rgb_index: NDArray[np.int64], use: NDArray[np.bool_], grid: GridSpec,
                    config: TextureConfig) -> Any:
-    """Yield :class:`FloorSamples` of :data:`FRAMES_PER_CHUNK` used frames at a time."""
+    """Yield ``(FloorSamples, |z_world| (S,) float64)`` of :data:`FRAMES_PER_CHUNK` used frames at a time."""
     from .logs.rgbd import Intrinsics
 
     k_d = Intrinsics.from_calib(rgbd.calib["depth"])
@@ -319,11 +340,12 @@ def _sample_chunks(rgbd: RgbdLog, T_wd: F64, rgb_index: NDArray[np.int64], use: 
         colour = np.empty((cap, 3), dtype=np.uint8)
         z = np.empty(cap, dtype=np.float32)
         frame = np.empty(cap, dtype=np.int32)
+        height = np.empty(cap, dtype=np.float64)
         n = _floor_samples(T_wd, chunk, np.maximum(rgb_index, 0), depth, rgb, rays, A,
                            k_rgb.fx_px, k_rgb.fy_px, k_rgb.cx_px, k_rgb.cy_px, config.depth_min_m, config.depth_max_m,
                            config.floor_height_m, grid.x_min_m, grid.y_min_m, grid.resolution_m, grid.rows, grid.cols,
-                           cell, colour, z, frame)
-        yield FloorSamples(cell[:n], colour[:n], z[:n], frame[:n])
+                           cell, colour, z, frame, height)
+        yield FloorSamples(cell[:n], colour[:n], z[:n], frame[:n]), height[:n]
 
 
 def floor_samples(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec,
@@ -336,7 +358,7 @@ def floor_samples(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: Gri
     """
     config = TextureConfig() if config is None else config
     T_wd, rgb_index, use, _ = _frame_setup(rgbd, stamps_s, pose, frames, head)
-    parts = list(_sample_chunks(rgbd, T_wd, rgb_index, use, grid, config))
+    parts = [p for p, _ in _sample_chunks(rgbd, T_wd, rgb_index, use, grid, config)]
     return FloorSamples(np.concatenate([p.cell for p in parts]), np.concatenate([p.rgb for p in parts]),
                         np.concatenate([p.depth_m for p in parts]), np.concatenate([p.frame for p in parts]))
 
@@ -370,22 +392,55 @@ def texture_map(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridS
     ValueError
         When no frame can be used (every one outside the trajectory or without colour).
     """
-    t_start = time.perf_counter()
     config = TextureConfig() if config is None else config
+    return texture_maps(rgbd, stamps_s, pose, grid, [config.floor_height_m], config, head, frames)[0]
+
+
+def texture_maps(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: GridSpec, floor_heights_m: Sequence[float],
+                 config: TextureConfig | None = None, head: ThorHead | None = None,
+                 frames: ArrayLike | None = None) -> list[TextureMap]:
+    """:func:`texture_map` at several floor heights, from one projection of the frames.
+
+    Each map is the one ``texture_map`` makes with ``floor_height_m`` replaced by that height, bit for
+    bit: the frames are projected once with the largest height, and each map averages the samples whose
+    ``|z_world|`` is within its own, in the same order. The projection is most of the cost (chapter 10's
+    explorer asks for 5 heights of 3 trajectories; its threshold sweep for 7 heights of one).
+
+    Parameters
+    ----------
+    rgbd, stamps_s, pose, grid, head, frames
+        As for :func:`texture_map`.
+    floor_heights_m : sequence of float
+        The heights, each positive.
+    config : TextureConfig, optional
+        Every other option (its ``floor_height_m`` is not used).
+
+    Returns
+    -------
+    list of TextureMap
+        One per height, in the order given; ``info["wall_s"]`` is the time of them all.
+    """
+    t_start = time.perf_counter()
+    base = TextureConfig() if config is None else config
+    configs = [replace(base, floor_height_m=float(h)) for h in floor_heights_m]  # checks each height
+    if not configs:
+        raise ValueError("texture_maps: no floor height given")
     T_wd, rgb_index, use, info = _frame_setup(rgbd, stamps_s, pose, frames, head)
     n_cells = grid.rows * grid.cols
-    sums = np.zeros((n_cells, 3), dtype=np.float64)
-    wsum = np.zeros(n_cells, dtype=np.float64)
-    count = np.zeros(n_cells, dtype=np.int64)
-    n = 0
-    for s in _sample_chunks(rgbd, T_wd, rgb_index, use, grid, config):
-        _accumulate(s.cell, s.rgb, s.depth_m, float(config.depth_power), sums, wsum, count)
-        n += len(s.cell)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(wsum[:, None] > 0, sums / wsum[:, None], 0.0).astype(np.float32)
-    info["floor_points"] = int(n)
-    info["wall_s"] = round(time.perf_counter() - t_start, 3)
-    return TextureMap(grid, mean.reshape(grid.shape + (3,)), wsum.reshape(grid.shape), count.reshape(grid.shape), info)
+    floor_h = np.array([c.floor_height_m for c in configs], dtype=np.float64)
+    sums = np.zeros((len(configs), n_cells, 3), dtype=np.float64)
+    wsum = np.zeros((len(configs), n_cells), dtype=np.float64)
+    count = np.zeros((len(configs), n_cells), dtype=np.int64)
+    for s, height in _sample_chunks(rgbd, T_wd, rgb_index, use, grid, replace(base, floor_height_m=float(floor_h.max()))):
+        _accumulate_heights(s.cell, s.rgb, s.depth_m, height, floor_h, float(base.depth_power), sums, wsum, count)
+    out = []
+    for k in range(len(configs)):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(wsum[k][:, None] > 0, sums[k] / wsum[k][:, None], 0.0).astype(np.float32)
+        info_k = {**info, "floor_points": int(count[k].sum()), "wall_s": round(time.perf_counter() - t_start, 3)}
+        out.append(TextureMap(grid, mean.reshape(grid.shape + (3,)), wsum[k].reshape(grid.shape),
+                              count[k].reshape(grid.shape), info_k))
+    return out
 
 
 def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float32]:

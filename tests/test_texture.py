@@ -12,7 +12,7 @@ from pfslam.logs.rgbd import Intrinsics, RgbdLog
 from pfslam.sim.camera import build_scene, floor_cells, measure_depth, render, true_floor_texture, KinectModel
 from pfslam.sim.world import parse_world, rasterise
 from pfslam.texture import (TextureConfig, TextureMap, camera_poses, interpolate_poses, srgb_to_lab, texture_map,
-                            texture_metrics, write_texture_outputs)
+                            texture_maps, texture_metrics, write_texture_outputs)
 
 K = Intrinsics(30.0, 30.0, 19.5, 14.5, 40, 30)
 GRID = GridSpec.covering(0.05, (-3.0, -3.0), (5.0, 3.0))
@@ -83,6 +83,30 @@ def test_points_off_the_floor_are_not_floor():
     assert none.info["floor_points"] == 0 and not none.observed.any()
     tm = texture_map(log, [0.0, 1.0], [[0, 0, 0], [0, 0, 0]], GRID, TextureConfig(floor_height_m=0.3))
     assert tm.observed.any()
+
+
+def test_texture_maps_at_several_heights_are_the_texture_maps_at_each_bit_for_bit():
+    rng = np.random.default_rng(0)
+    n = 4
+    log = _log(rng.integers(0, 256, (n, K.height_px, K.width_px, 3)), [0.2, 0.4, 0.6, 0.8])
+    # each pixel a little above or below the floor, at its own depth (so the 1/Z² weights differ)
+    depth = (1.26 - rng.uniform(-0.3, 0.3, log.depth_m.shape)).astype(np.float32)
+    depth[:, :3] = 0.0  # no reading
+    log = RgbdLog(**{**vars(log), "depth_m": depth})
+    pose = [[0.0, 0.0, 0.0], [0.3, 0.1, 0.2]]
+    heights = [0.3, 0.02, 0.1, 0.06, 0.1]  # any order, repeats allowed
+    many = texture_maps(log, [0.0, 1.0], pose, GRID, heights, TextureConfig(depth_power=1.5))
+    counts = []
+    for h, m in zip(heights, many):
+        one = texture_map(log, [0.0, 1.0], pose, GRID, TextureConfig(floor_height_m=h, depth_power=1.5))
+        assert np.array_equal(m.rgb, one.rgb) and np.array_equal(m.weight, one.weight) and np.array_equal(m.count, one.count)
+        assert m.info["floor_points"] == one.info["floor_points"] == int(m.count.sum())
+        counts.append(m.info["floor_points"])
+    assert counts[1] < counts[3] < counts[2] == counts[4] < counts[0]  # a higher bound takes more of the points
+    with pytest.raises(ValueError, match="no floor height"):
+        texture_maps(log, [0.0, 1.0], pose, GRID, [])
+    with pytest.raises(ValueError, match="floor_height_m must be positive"):
+        texture_maps(log, [0.0, 1.0], pose, GRID, [0.1, 0.0])
 
 
 def test_bad_frames_are_skipped_with_a_count_and_none_left_is_an_error():
