@@ -107,3 +107,22 @@ def test_the_shipped_expected_times_name_every_report_execution() -> None:
     labels = {j.label for j in report.book_jobs(layout, log=lambda *_: None) + report.report_jobs(layout)}
     shipped = json.loads(report.EXPECTED_TIMINGS.read_text())
     assert labels <= set(shipped), f"refresh {report.EXPECTED_TIMINGS} from build/executed/timings.json: {sorted(labels - set(shipped))}"
+
+
+@pytest.mark.slow
+def test_a_report_run_leaves_out_the_book_only_cells(tmp_path: Path) -> None:
+    chapter = _chapter(tmp_path, "tagged", "from pfslam.report import record_metric\nrecord_metric('kept', 1)")
+    nb = nbformat.read(chapter.source, as_version=4)
+    nb.cells.append(nbformat.v4.new_code_cell("raise ValueError('the book only')", metadata={"tags": [report.BOOK_ONLY_TAG]}))
+    nbformat.write(nb, chapter.source)
+    report.execute(chapter, tmp_path / "r.ipynb", tmp_path / "r", {"dataset": "x"}, skip_tags=(report.BOOK_ONLY_TAG,))
+    assert outputs.load_metrics(tmp_path / "r")["kept"] == 1.0
+    assert sorted(p.name for p in tmp_path.glob("*.ipynb")) == ["r.ipynb"]  # the filtered input is gone
+    with pytest.raises(Exception, match="the book only"):
+        report.execute(chapter, tmp_path / "b.ipynb", tmp_path / "b", {"dataset": "x"})
+
+
+def test_only_the_report_runs_skip_the_book_only_cells() -> None:
+    layout = report.Layout(REPO)
+    assert all(j.skip_tags == (report.BOOK_ONLY_TAG,) for j in report.report_jobs(layout))
+    assert all(j.skip_tags == () for j in report.book_jobs(layout, log=lambda *_: None))

@@ -253,3 +253,26 @@ def test_the_built_summary_page_matches_its_runs() -> None:
     if not page.with_name("index.md.sources.json").exists() or (page.parent / "data" / "not-run.md").exists():
         pytest.skip("the report was not run here (`make report`)")
     assert numbers.check_page(page) == []
+
+
+def test_book_only_cells_record_no_metric_and_save_no_figure_of_a_data_set_page() -> None:
+    """The report's runs skip them (pfslam.report.driver.BOOK_ONLY_TAG): nothing a report page shows may come from one."""
+    import fnmatch
+    import re
+
+    from pfslam.report.captions import CAPTIONS, CHAPTER
+
+    checked = 0
+    for chapter in CAPTIONS:
+        nb = nbformat.read(REPO / "notebooks" / f"{chapter}.ipynb", as_version=4)
+        for cell in nb.cells:
+            if report.BOOK_ONLY_TAG not in cell.metadata.get("tags", []):
+                continue
+            checked += 1
+            assert "record_metric" not in cell.source, f"{chapter}: a book-only cell records a metric:\n{cell.source[:200]}"
+            for name in re.findall(r"save_figure\([^,]+,\s*f?[\"']([^\"']+)[\"']", cell.source):
+                pattern = re.sub(r"\{[^}]*\}", "*", name)
+                matches = [f for f in CAPTIONS[chapter] if fnmatch.fnmatchcase(f, pattern)]
+                assert matches and all(CAPTIONS[chapter][f].page == CHAPTER for f in matches), (
+                    f"{chapter}: book-only cell saves {name!r}, which a report page shows")
+    assert checked >= 10

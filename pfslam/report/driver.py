@@ -281,6 +281,7 @@ def execute(
     parameters: Mapping[str, Any] | None = None,
     timeout_s: float = 1200.0,
     env: Mapping[str, str] | None = None,
+    skip_tags: Sequence[str] = (),
 ) -> Path:
     """Execute one chapter with papermill; figures and metrics go to ``report_dir``.
 
@@ -289,7 +290,9 @@ def execute(
     backend renders with Agg too, so saved figures are the same). Widget state is stored in the executed notebook's metadata
     (``metadata.widgets``), so that the static HTML can render the explorers. ``env`` adds variables to
     the kernel's environment (the parallel report gives each kernel its share of the cores this way).
+    Cells with a tag in ``skip_tags`` are left out (the report's runs leave out :data:`BOOK_ONLY_TAG`).
     """
+    import nbformat
     import papermill
 
     from .papermill_engine import ENGINE_NAME
@@ -300,22 +303,32 @@ def execute(
         shutil.rmtree(rep)  # figures of an earlier run must not survive into this one
     rep.mkdir(parents=True)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with _environ({**dict(env or {}), REPORT_DIR_ENV: str(rep.resolve()), "MPLBACKEND": INLINE_BACKEND}):
-        papermill.execute_notebook(
-            str(chapter.source),
-            str(out),
-            parameters=dict(parameters or {}),
-            kernel_name="python3",
-            cwd=str(rep),
-            progress_bar=False,
-            execution_timeout=timeout_s,
-            store_widget_state=True,
-            engine_name=ENGINE_NAME,  # papermill's engine without the Output-widget deadlock
-            # the kernel's own log off (its 'running over TCP' warning at every start, and the
-            # 'KeyboardInterrupt caught' that jupyter_client's shutdown interrupt makes it print);
-            # a chapter's own warnings and errors still show in the notebook and fail the execution
-            extra_arguments=["--IPKernelApp.log_level=CRITICAL"],
-        )
+    source = chapter.source
+    if skip_tags:
+        nb = nbformat.read(source, as_version=4)
+        nb.cells = [c for c in nb.cells if not set(c.metadata.get("tags", [])) & set(skip_tags)]
+        source = out.with_name(f"{out.stem}.input.ipynb")  # beside the output, not among the run's figures
+        nbformat.write(nb, source)
+    try:
+        with _environ({**dict(env or {}), REPORT_DIR_ENV: str(rep.resolve()), "MPLBACKEND": INLINE_BACKEND}):
+            papermill.execute_notebook(
+                str(source),
+                str(out),
+                parameters=dict(parameters or {}),
+                kernel_name="python3",
+                cwd=str(rep),
+                progress_bar=False,
+                execution_timeout=timeout_s,
+                store_widget_state=True,
+                engine_name=ENGINE_NAME,  # papermill's engine without the Output-widget deadlock
+                # the kernel's own log off (its 'running over TCP' warning at every start, and the
+                # 'KeyboardInterrupt caught' that jupyter_client's shutdown interrupt makes it print);
+                # a chapter's own warnings and errors still show in the notebook and fail the execution
+                extra_arguments=["--IPKernelApp.log_level=CRITICAL"],
+            )
+    finally:
+        if source != chapter.source:
+            source.unlink(missing_ok=True)
     return out
 
 
@@ -477,7 +490,7 @@ def _execute_cached(layout: Layout, job: Job, force: bool, env: Mapping[str, str
     if not force and is_fresh(layout, job):
         return False
     digest = job_digest(layout, job)
-    execute(job.chapter, job.out, job.run_dir, parameters=job.parameters, env=env)
+    execute(job.chapter, job.out, job.run_dir, parameters=job.parameters, env=env, skip_tags=job.skip_tags)
     (job.run_dir / "SOURCE_SHA256").write_text(digest + "\n")
     return True
 
@@ -493,6 +506,8 @@ class Job:
     label: str = ""
     reads: tuple[Path, ...] = ()
     """Run folders of other executions this one reads: executed first, and part of its freshness."""
+    skip_tags: tuple[str, ...] = ()
+    """Cells with these tags are not executed (:data:`BOOK_ONLY_TAG` in the report's runs)."""
 
 
 def job_digest(layout: Layout, job: Job) -> str:
@@ -501,9 +516,11 @@ def job_digest(layout: Layout, job: Job) -> str:
     import hashlib
 
     digest = source_digest(layout, job.chapter, job.parameters)
-    if not job.reads:
+    if not job.reads and not job.skip_tags:
         return digest
     h = hashlib.sha256(digest.encode())
+    if job.skip_tags:
+        h.update(b"skip\0" + json.dumps(sorted(job.skip_tags)).encode())
     for d in job.reads:
         stamp = d / "SOURCE_SHA256"
         h.update(str(d).encode() + b"\0" + (stamp.read_bytes() if stamp.exists() else b"missing"))
@@ -583,6 +600,12 @@ def _resolved_report_runs(layout: Layout) -> list[tuple[Chapter, str, str, dict[
     return out
 
 
+BOOK_ONLY_TAG = "book-only"
+"""The tag of a cell that only the book's page of a chapter needs: an explorer, an animation, a figure that
+:data:`pfslam.report.captions.CAPTIONS` keeps to the chapter. The report's runs skip it (a data-set page shows
+none of its output); it may record no metric and save no figure of a data-set page (a test checks both)."""
+
+
 def report_jobs(layout: Layout) -> list[Job]:
     """One :class:`Job` per chapter, report data set and variant (chapters whose data is present).
 
@@ -593,7 +616,8 @@ def report_jobs(layout: Layout) -> list[Job]:
     for chapter, dataset, run_name, parameters, same, reads in _resolved_report_runs(layout):
         if not same:
             root = layout.executed / "report" / dataset
-            jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}", reads))
+            jobs.append(Job(chapter, root / f"{run_name}.ipynb", root / run_name, parameters, f"{run_name} on {dataset}", reads,
+                            (BOOK_ONLY_TAG,)))
     return jobs
 
 
