@@ -716,7 +716,9 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
     longest first, so that no long job starts last while the other cores have nothing left. Replayed
     with the wall times of a fresh-clone ``make report`` (41 executions, 2 cores, 2064 s in all), the
     order before this rule (report variants first, then the toc, readers when their run ended) ends
-    at 1064 s (that run took 1067), this one at 1034, against a bound of 1032. An error stops the run once
+    at 1064 s (that run took 1067), this one at 1034, against a bound of 1032; with the times of the
+    report once its runs left out their ``book-only`` cells, both end within 4 s of each other (1017 and
+    1020): the rule is a guard against a long job starting last more than a gain. An error stops the run once
     the executions already started have finished, and names the notebook. ``cpu``, when given, receives
     each executed job's kernel CPU seconds by label.
     """
