@@ -211,7 +211,7 @@ def test_measurements_are_recorded_but_never_compared(reference_and_run: tuple[P
 def test_an_execution_is_reused_only_for_the_same_sources(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     calls = []
 
-    def fake_execute(chapter, out, run_dir, parameters=None, timeout_s=0.0, env=None):  # type: ignore[no-untyped-def]
+    def fake_execute(chapter, out, run_dir, parameters=None, timeout_s=0.0, env=None, skip_tags=()):  # type: ignore[no-untyped-def]
         calls.append(dict(parameters or {}))
         Path(run_dir).mkdir(parents=True, exist_ok=True)
         Path(out).write_text("{}")
