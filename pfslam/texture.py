@@ -55,9 +55,9 @@ coverage is the observed share of the true floor cells.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import cv2
@@ -244,23 +244,11 @@ def _floor_samples(T_wd: np.ndarray, frames: np.ndarray, rgb_index: np.ndarray, 
 
 
 @numba.njit(cache=True)
-def _accumulate(cell: np.ndarray, colour: np.ndarray, z: np.ndarray, power: float, sums: np.ndarray,
-                wsum: np.ndarray, count: np.ndarray) -> None:
-    """Add samples with weight ``z^-power`` to the flat per-cell sums (one pass; bincount takes five)."""
-    for i in range(cell.shape[0]):
-        w = float(z[i]) ** -power
-        c = cell[i]
-        for ch in range(3):
-            sums[c, ch] += w * colour[i, ch]
-        wsum[c] += w
-        count[c] += 1
-
-
-@numba.njit(cache=True)
 def _accumulate_heights(cell: np.ndarray, colour: np.ndarray, z: np.ndarray, height: np.ndarray, floor_h: np.ndarray,
                         power: float, sums: np.ndarray, wsum: np.ndarray, count: np.ndarray) -> None:
-    """:func:`_accumulate` into map ``k`` of the samples with ``height <= floor_h[k]``, every ``k`` in one pass
-    (each weight computed once; the additions of each map in the order of the samples, as alone)."""
+    """Add each sample with weight ``z^-power`` to the flat per-cell sums of every map ``k`` whose floor bound
+    it is within (``height <= floor_h[k]``): one pass, each weight computed once, each map's additions in the
+    order of the samples (bincount would take five passes a map)."""
     for i in range(cell.shape[0]):
         w = float(z[i]) ** -power
         c = cell[i]
@@ -403,8 +391,9 @@ def texture_maps(rgbd: RgbdLog, stamps_s: ArrayLike, pose: ArrayLike, grid: Grid
 
     Each map is the one ``texture_map`` makes with ``floor_height_m`` replaced by that height, bit for
     bit: the frames are projected once with the largest height, and each map averages the samples whose
-    ``|z_world|`` is within its own, in the same order. The projection is most of the cost (chapter 10's
-    explorer asks for 5 heights of 3 trajectories; its threshold sweep for 7 heights of one).
+    ``|z_world|`` is within its own, in the same order. One map on data_4 is 55 % projection and 45 %
+    accumulation (mostly the weights); both are done once here, whatever the number of heights (chapter
+    10's explorer asks for 5 heights of 3 trajectories, its threshold sweep for 7 heights of one).
 
     Parameters
     ----------

@@ -748,7 +748,7 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
         while waiting:
             i = next_ready(waiting)
             if i is None:
-                raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
+                raise _cycle(jobs, waiting)
             waiting.remove(i)
             done(i, _run_job(layout, jobs[i], force, None))
         return times
@@ -772,8 +772,6 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
                 pending.add(f)
 
         submit()
-        if waiting and not pending:
-            raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
         while pending:
             finished, still = wait(pending, return_when=FIRST_COMPLETED)  # log each one as it ends
             pending.clear()
@@ -789,9 +787,13 @@ def run_jobs(layout: Layout, jobs: Sequence[Job], workers: int = 1, force: bool 
                 job = jobs[futures[failed[0]]]
                 raise RuntimeError(f"executing {job.chapter.source} ({job.label}) into {job.out} failed") from failed[0].exception()
             submit()
-            if waiting and not pending:
-                raise ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
+    if waiting:  # nothing left to run, and these still wait on each other
+        raise _cycle(jobs, waiting)
     return times
+
+
+def _cycle(jobs: Sequence[Job], waiting: Sequence[int]) -> ValueError:
+    return ValueError("report jobs read each other in a cycle: " + ", ".join(jobs[i].label for i in waiting))
 
 
 def _write_timings(layout: Layout, times: Mapping[str, float], cpu: Mapping[str, float]) -> None:
