@@ -5,7 +5,7 @@ the map when the scan is placed at the particle's pose (the study's ``corr``). T
 compute exactly the same integers:
 
 * :func:`map_correlation_reference` — pure NumPy, broadcast over particles × points (in chunks);
-* :func:`map_correlation` — a numba kernel, parallel over particles.
+* :func:`map_correlation` — a numba kernel, parallel over blocks of particles.
 
 Both first bring everything into *cell units* with the same NumPy code (:func:`_cell_units`), as
 float32: point ``[x, y] / res`` in the body frame, particle ``[(x - x_min) / res, (y - y_min) / res]``,
@@ -47,7 +47,7 @@ U8 = NDArray[np.uint8]
 
 # fastmath flags that keep every float operation IEEE-exact (no 'contract' → no FMA, no 'reassoc',
 # no 'nnan'/'ninf' → NaN points are still refused by the bounds test). The kernel is a gather over
-# the map; measured, full fastmath=True is no faster (1.16 vs 1.17 G/s) and breaks exactness (FMA).
+# the map; measured, full fastmath=True is no faster and breaks exactness (FMA).
 _EXACT_FASTMATH = {"nsz", "arcp"}
 
 _REFERENCE_CHUNK = 128  # particles per NumPy chunk: bounds the temporaries to a few MB
@@ -147,31 +147,51 @@ def map_correlation_reference(points_body: ArrayLike, poses: ArrayLike, occupied
     return out
 
 
-@numba.njit(parallel=True, fastmath=_EXACT_FASTMATH, cache=True)
-def _correlation_kernel(u, v, c, s, bx, by, flat, rows, cols, out):  # pragma: no cover - compiled
+_BLOCK = 256  # particles per block of the kernel: its index buffer and counts stay in L1
+
+
+@numba.njit(fastmath=_EXACT_FASTMATH, cache=True)
+def _correlation_block(u, v, c, s, bx, by, flat, rows, cols, out):  # pragma: no cover - compiled
+    # One point at a time for all the block's particles: the first inner loop (the float32 placement
+    # and the bounds test) runs over contiguous particle arrays and vectorises, the second gathers.
     n = u.shape[0]
     m = bx.shape[0]
     off_map = rows * cols  # the extra 0 cell
     fr = np.float32(rows)
     fc = np.float32(cols)
     zero = np.float32(0.0)
-    for i in numba.prange(n):
-        ui = u[i]
-        vi = v[i]
-        ci = c[i]
-        si = s[i]
-        total = 0
-        for j in range(m):
-            colf = ui + (ci * bx[j] - si * by[j])
-            rowf = vi + (si * bx[j] + ci * by[j])
+    idx = np.empty(n, dtype=np.int32)
+    total = np.zeros(n, dtype=np.int32)  # at most m <= 2**31 points
+    for j in range(m):
+        bxj = bx[j]
+        byj = by[j]
+        for i in range(n):
+            colf = u[i] + (c[i] * bxj - s[i] * byj)
+            rowf = v[i] + (s[i] * bxj + c[i] * byj)
             inside = (colf >= zero) & (colf < fc) & (rowf >= zero) & (rowf < fr)
-            idx = np.int32(rowf) * cols + np.int32(colf) if inside else off_map
-            total += flat[idx]
-        out[i] = total
+            idx[i] = np.int32(rowf) * cols + np.int32(colf) if inside else off_map
+        for i in range(n):
+            total[i] += flat[idx[i]]
+    for i in range(n):
+        out[i] = total[i]
+
+
+@numba.njit(parallel=True, fastmath=_EXACT_FASTMATH, cache=True)
+def _correlation_kernel(u, v, c, s, bx, by, flat, rows, cols, out):  # pragma: no cover - compiled
+    # Blocks of particles in parallel. Measured on three of data_1's scans (1,078 points, 2,000
+    # particles, 801 × 1201 cells, one thread, medians of 15 rounds): 1.65 × the throughput of a loop
+    # over points inside a loop over particles. The same loops written inline here, indexing the block
+    # from i0, were 3 × slower than that loop (they do not vectorise), hence the separate function. A
+    # bit-packed map (an eighth of the bytes) was no faster: the map's size in cache does not bound it.
+    n = u.shape[0]
+    for b in numba.prange((n + _BLOCK - 1) // _BLOCK):
+        i0 = b * _BLOCK
+        i1 = min(n, i0 + _BLOCK)
+        _correlation_block(u[i0:i1], v[i0:i1], c[i0:i1], s[i0:i1], bx, by, flat, rows, cols, out[i0:i1])
 
 
 def map_correlation(points_body: ArrayLike, poses: ArrayLike, occupied: ArrayLike, spec: GridSpec) -> I64:
-    """Map correlation with the numba kernel (parallel over particles); same result as the reference.
+    """Map correlation with the numba kernel (parallel over blocks of particles); same result as the reference.
 
     Parameters
     ----------

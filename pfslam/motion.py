@@ -18,10 +18,11 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .geometry import se2_compose, se2_relative, wrap_angle
+from .geometry import se2_relative, wrap_angle
 
 if TYPE_CHECKING:
     from .config import MotionConfig
@@ -50,6 +51,53 @@ def _checked_poses(poses: ArrayLike) -> F64:
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"poses must have shape (N, 3), got {p.shape}")
     return p
+
+
+@numba.njit(cache=True)
+def _compose_particles(p, e, out):  # pragma: no cover - compiled
+    # se2_compose(p, e) row by row, the same operations in the same order (no FMA: numba contracts
+    # nothing without fastmath), so the same float64 numbers: cos, sin and % are those of NumPy here
+    # (checked bit for bit by test_compose_particles_is_se2_compose_bit_for_bit). One pass instead of
+    # NumPy's dozen temporaries: the prediction of 2,000 particles was ~14 % of a THOR run.
+    two_pi = 2.0 * np.pi
+    for i in range(p.shape[0]):
+        c = math.cos(p[i, 2])
+        s = math.sin(p[i, 2])
+        k = i if e.shape[0] > 1 else 0
+        out[i, 0] = p[i, 0] + c * e[k, 0] - s * e[k, 1]
+        out[i, 1] = p[i, 1] + s * e[k, 0] + c * e[k, 1]
+        out[i, 2] = (p[i, 2] + e[k, 2] + np.pi) % two_pi - np.pi
+
+
+def compose_particles(poses: F64, increments_body: ArrayLike) -> F64:
+    """Each particle composed with a body-frame increment, ``poses ⊕ increments`` (yaw wrapped).
+
+    The same numbers as :func:`pfslam.geometry.se2_compose`, bit for bit, in one compiled pass.
+
+    Parameters
+    ----------
+    poses : (N, 3) ndarray of float64
+        Particles ``[x_m, y_m, yaw_rad]``, map frame.
+    increments_body : (3,) or (N, 3) array_like of float
+        One increment for all, or one per particle, ``[dx_m, dy_m, dyaw_rad]`` in the body frame.
+
+    Returns
+    -------
+    (N, 3) ndarray of float64
+        A new array.
+
+    Examples
+    --------
+    >>> compose_particles(np.array([[1.0, 0.0, np.pi / 2]]), [1.0, 0.0, 0.0]).round(6).tolist()
+    [[1.0, 1.0, 1.570796]]
+    """
+    p = np.ascontiguousarray(_checked_poses(poses))
+    e = np.ascontiguousarray(np.asarray(increments_body, dtype=np.float64).reshape(-1, 3))
+    if len(e) not in (1, len(p)):
+        raise ValueError(f"increments must have shape (3,) or ({len(p)}, 3), got {np.shape(increments_body)}")
+    out = np.empty_like(p)
+    _compose_particles(p, e, out)
+    return out
 
 
 def predict_additive(
@@ -136,12 +184,7 @@ def predict_se2(
         dist = float(np.hypot(u[0], u[1]))
         s = s + noise_vector(noise_per_motion) * np.array([dist, dist, abs(u[2])])
     e = u + rng.standard_normal(p.shape) * s
-    c, sn = np.cos(p[:, 2]), np.sin(p[:, 2])
-    out = np.empty_like(p)
-    out[:, 0] = p[:, 0] + c * e[:, 0] - sn * e[:, 1]
-    out[:, 1] = p[:, 1] + sn * e[:, 0] + c * e[:, 1]
-    out[:, 2] = wrap_angle(p[:, 2] + e[:, 2])
-    return out
+    return compose_particles(p, e)
 
 
 MOTION_MODELS = ("additive", "se2")
@@ -186,7 +229,7 @@ class MotionModel:
     @staticmethod
     def move(poses: F64, increment_body: F64) -> F64:
         """The particles ``(N, 3)`` moved by a body-frame increment, without noise."""
-        return se2_compose(poses, increment_body)
+        return compose_particles(poses, increment_body)
 
     def diffuse(self, poses: F64, moved_body: F64, rng: np.random.Generator) -> F64:
         """The particles ``(N, 3)`` with the noise of ``moved_body`` (the body-frame motion since the

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from pfslam.geometry import se2_compose, wrap_angle
-from pfslam.motion import noise_vector, predict_additive, predict_se2, predict_sequence
+from pfslam.motion import compose_particles, noise_vector, predict_additive, predict_se2, predict_sequence
 
 
 def test_additive_without_noise_adds_the_delta_in_the_odometry_frame():
@@ -99,3 +99,17 @@ def test_predict_sequence_refuses_bad_arguments():
         predict_sequence(np.zeros((2, 3)), np.zeros((1, 3)), 0.1, rng, keep_every=0)
     with pytest.raises(ValueError, match=r"\(S, 3\)"):
         predict_sequence(np.zeros((2, 3)), np.zeros(3), 0.1, rng)
+
+
+def test_compose_particles_is_se2_compose_bit_for_bit():
+    rng = np.random.default_rng(5)
+    poses = np.c_[rng.normal(0.0, 50.0, (5000, 2)), rng.uniform(-np.pi, np.pi, 5000)]
+    poses[::97, 2] = np.pi - 1e-15  # at the wrap
+    poses[1::97, 2] = -np.pi
+    per = np.c_[rng.normal(0.0, 0.2, (5000, 2)), rng.normal(0.0, 0.5, 5000)]
+    per[::13, 2] = np.pi  # lands on the wrap from either side
+    one = np.array([0.31, -0.02, 0.7])
+    assert np.array_equal(compose_particles(poses, per), se2_compose(poses, per))
+    assert np.array_equal(compose_particles(poses, one), se2_compose(poses, one))
+    with pytest.raises(ValueError, match="increments"):
+        compose_particles(poses, np.zeros((2, 3)))
