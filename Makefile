@@ -11,7 +11,7 @@ export PFSLAM_DATA_DIR := $(if $(wildcard $(DATA_DIR)),$(abspath $(DATA_DIR)),)
 # PFSLAM_SIM_DIR (papermill kernels inherit the environment).
 SIM_DIR ?= build/sim
 export PFSLAM_SIM_DIR := $(abspath $(SIM_DIR))
-DATASETS := data_1 data_4 data_0 data_2 data_3  # the simulated data sets, longest first
+DATASETS := data_4 data_0 data_3 data_1 data_2  # the simulated data sets, longest first (the camera sets: images cost more than scans)
 # executions at a time (data sets, notebooks): one per core, at most 4; each gets cores/JOBS numba threads
 JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 export MPLBACKEND := Agg
