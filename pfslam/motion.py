@@ -58,7 +58,7 @@ def _compose_particles(p, e, out):  # pragma: no cover - compiled
     # se2_compose(p, e) row by row, the same operations in the same order (no FMA: numba contracts
     # nothing without fastmath), so the same float64 numbers: cos, sin and % are those of NumPy here
     # (checked bit for bit by test_compose_particles_is_se2_compose_bit_for_bit). One pass instead of
-    # NumPy's dozen temporaries: the prediction of 2,000 particles was ~14 % of a THOR run.
+    # NumPy's dozen temporaries; most of what the prediction still costs is drawing the noise.
     two_pi = 2.0 * np.pi
     for i in range(p.shape[0]):
         c = math.cos(p[i, 2])
