@@ -194,6 +194,17 @@ class ProposalConfig:
         (``search_xy_m`` in x and y, ``search_yaw_rad`` in heading): the window searches, the climb
         refines. Unbounded, 40 steps of 0.02 rad can carry a particle 0.8 rad round, onto a scan that is
         stale by that much.
+    window_recentres : int
+        When the window's optimum lies on its edge in ``x`` or ``y``, search the whole window again
+        around that optimum, at most this many times: the optimum may lie beyond, and the window's
+        half-width then only says where the search starts, not how far it reaches (up to
+        ``(1 + window_recentres) · search_xy_m``). The prior stays the one about the prediction, so
+        each step still pays for its distance. Only translation: on the heading edge, recentring
+        followed Intel's stale scans (the odometry's heading spikes, which ``stale_search_yaw_rad``
+        deals with) and broke seed 0 (1.33 m, against 0.0285 m recentring on ``x``, ``y`` only).
+        Measured, 30 particles, seed 0, relation error (hit ratio 0.3): FR079 with the window at
+        ±0.3 m / ±0.1 rad 0.316 m without, 0.0374 m with 2; at the profile's window Intel 0.0288 →
+        0.0285, MIT CSAIL 0.0320 → 0.0318.
     """
 
     mode: str = "optimum"
@@ -215,6 +226,7 @@ class ProposalConfig:
     search_covers_turn: bool = False
     climb_prior: bool = False
     climb_box: bool = False
+    window_recentres: int = 0
 
     def __post_init__(self) -> None:
         if self.mode not in ("optimum", "gaussian"):
@@ -224,7 +236,7 @@ class ProposalConfig:
         if not (0.0 < self.search_share <= 1.0):
             raise ValueError(f"ProposalConfig.search_share must be in (0, 1], got {self.search_share}")
         non_negative(self, "noise_xy_m", "noise_yaw_rad", "noise_per_motion", "search_xy_m", "search_yaw_rad",
-                      "climb_halvings", "climb_max_iters")
+                      "climb_halvings", "climb_max_iters", "window_recentres")
         positive(self, "search_xy_step_m", "search_yaw_step_rad", "climb_xy_step_m", "climb_yaw_step_rad",
                   "gaussian_xy_m", "gaussian_yaw_rad")
 
@@ -548,6 +560,7 @@ class Rbpf:
         self.skipped: list[int] = []  # update attempts skipped by min_fit_ratio (their scan numbers)
         self._skips_in_row = 0
         self._calls = 0  # scans given to update
+        self.recentred = 0  # windows searched again around an optimum on the edge (window_recentres)
 
     @property
     def n_updates(self) -> int:
@@ -699,7 +712,8 @@ class Rbpf:
     def summary(self) -> dict[str, Any]:
         """What the filter did so far, JSON-ready: ``N_eff``, resampling, tiles and where the time went.
 
-        Keys: ``particles``, ``updates`` (after the first scan's), ``resamples``, ``neff`` (``mean``,
+        Keys: ``particles``, ``updates`` (after the first scan's), ``resamples``, ``skipped`` (updates
+        skipped by ``min_fit_ratio``), ``recentred`` (windows searched again, ``window_recentres``), ``neff`` (``mean``,
         ``median``, ``min``, ``max``, ``p10``, ``below_threshold``: the fraction of updates with ``N_eff``
         under the resampling threshold), ``tiles`` (:class:`~pfslam.maps.tiles.TileStats` at the end, plus
         ``peak_tiles_live``, ``peak_bytes_per_particle``: the live tiles at their most, and ``pool_bytes``:
@@ -724,7 +738,7 @@ class Rbpf:
         tiles.update(peak_tiles_live=peak, peak_bytes_per_particle=(peak * st.tile_bytes + st.table_bytes) / cfg.particles,
                      pool_bytes=st.tiles_high * st.tile_bytes)
         return dict(particles=cfg.particles, updates=len(ne), resamples=int(np.sum(self.resampled)),
-                    skipped=len(self.skipped), neff=neff,
+                    skipped=len(self.skipped), recentred=self.recentred, neff=neff,
                     tiles=tiles, timings=dict(self.timings, other_s=self.timings["update_s"] - sum(
                         v for k, v in self.timings.items() if k not in ("update_s", "refine_s"))))
 
@@ -753,17 +767,29 @@ class Rbpf:
         offsets, volume = self._window(float(self.moved[2]))
         if offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
-            cand = start[b] + offsets
-            s = self.maps.score(cand, weight_pts, owner=np.full(len(offsets), b))
-            s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
-                                            volume)  # the posterior, not the likelihood
-            if self._unfit(pts, cand[int(np.argmax(s))], start[b], weight_pts):
+            centre, acc = start[b], np.zeros(3)
+            owner = np.full(len(offsets), b)
+            lo, hi = offsets.min(axis=0), offsets.max(axis=0)  # the window's edges
+            for k in range(pc.window_recentres + 1):
+                cand = centre + offsets
+                s = self.maps.score(cand, weight_pts, owner=owner)
+                s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
+                                                volume)  # the posterior, not the likelihood
+                top = int(np.argmax(s))
+                xy = offsets[top, :2]
+                edge = bool(np.any(((xy <= lo[:2]) | (xy >= hi[:2])) & (hi[:2] > lo[:2])))
+                if k == pc.window_recentres or not edge:
+                    break
+                acc = acc + offsets[top]  # the optimum is on the window's edge: search again around it
+                centre = cand[top]
+                self.recentred += 1
+            if self._unfit(pts, cand[top], start[b], weight_pts):
                 tm["window_s"] += time.perf_counter() - t0
                 return None
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
-            start[take] += offsets[int(np.argmax(s))]
+            start[take] += acc + offsets[top]
         t1 = time.perf_counter()
         climb_kw: dict[str, Any] = {}  # the climb's prior and box (ProposalConfig.climb_prior, climb_box)
         if pc.climb_prior and len(weight_pts):
