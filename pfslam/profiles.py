@@ -212,6 +212,7 @@ REASONS["rbpf-thor"] = {
 }
 del REASONS["rbpf-thor"]["rbpf.stale_search_yaw_rad"]  # rbpf-thor keeps the fraction alone (not re-measured)
 del REASONS["rbpf-thor"]["rbpf.min_hit_ratio"]  # every cell ever hit stays in the field (the comment above RBPF_THOR)
+del REASONS["rbpf-thor"]["rbpf.proposal.window_recentres"]  # rbpf-thor searches its window once (measured so)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
 departure of every profile has a reason here, and nothing else does."""
