@@ -114,8 +114,8 @@ RBPF = SlamConfig(
     gating=GatingConfig(travel_m=0.2, turn_rad=0.1),
     resample=ResampleConfig(method="systematic", threshold=0.5),
     time_offset=TimeOffsetConfig(offset_s="auto"),
-    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.15, min_fit_ratio=0.5, stale_search_yaw_rad=1.05),
-).with_({"rbpf.proposal.climb_box": True, "rbpf.proposal.window_recentres": 2})
+    rbpf=RbpfSection(enabled=True, min_hit_ratio=0.3, min_fit_ratio=0.5, stale_search_yaw_rad=1.05),
+).with_({"rbpf.proposal.climb_box": True})
 
 # the RBPF on THOR's head-mounted lidar (issue 10): the same filter, with what its maps know, and a climb
 # that keeps the odometry where the scan says nothing. The lidar, tilted down, meets the floor ~12 m
@@ -141,8 +141,7 @@ RBPF = SlamConfig(
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True,
                         "rbpf.min_hit_ratio": None,
-                        "rbpf.stale_search_yaw_rad": 0.0,  # measured with the fraction alone (not yet with the comparison)
-                        "rbpf.proposal.window_recentres": 0})  # measured without (not yet with)
+                        "rbpf.stale_search_yaw_rad": 0.0})  # measured with the fraction alone (not yet with the comparison)
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
                                    "rbpf-thor": RBPF_THOR}
@@ -197,8 +196,7 @@ REASONS: dict[str, dict[str, str]] = {
         "resample.threshold": "selective resampling below N/2, GMapping's rule: resampling less often loses fewer hypotheses",
         "time_offset.offset_s": "the odometry's time offset is estimated from a first pass over 600 scans",
         "rbpf.enabled": "every particle keeps and matches against its own map; weights from the end-point sensor model",
-        "rbpf.min_hit_ratio": "cells hit by under 15 % of the beams that reached them (people walking by) leave each particle's field: the middle of its window (0.3 broke no log, 0.6 broke Intel)",
-        "rbpf.proposal.window_recentres": "an optimum on the window's x or y edge is searched again around it, up to twice: the window's half-width says where the search starts, not how far it reaches (FR079 broke at half the window without)",
+        "rbpf.min_hit_ratio": "cells hit in under 30 % of the scans that saw them (people walking by) leave each particle's field, as in the benchmark profile",
         "rbpf.proposal.climb_box": "each particle's climb stays inside the window's box about its start: unbounded, particles climbed 0.3 rad round onto Intel's stale scans and 100 particles broke it",
         "rbpf.min_fit_ratio": "an update whose scan fits no pose in the window (most of its end points where the map knows something farther than 2σ from a wall: stale or out-of-step scans) is skipped, not written into the maps",
         "rbpf.stale_search_yaw_rad": "... but only when a pose out to ±60° fits twice the points (a stale or out-of-step scan fits somewhere; a scan of a badly known place fits nowhere, and is taken): the fraction alone flipped on Intel's 35-55 % scans and broke 1 run in 12",
@@ -212,7 +210,6 @@ REASONS["rbpf-thor"] = {
 }
 del REASONS["rbpf-thor"]["rbpf.stale_search_yaw_rad"]  # rbpf-thor keeps the fraction alone (not re-measured)
 del REASONS["rbpf-thor"]["rbpf.min_hit_ratio"]  # every cell ever hit stays in the field (the comment above RBPF_THOR)
-del REASONS["rbpf-thor"]["rbpf.proposal.window_recentres"]  # rbpf-thor searches its window once (measured so)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
 departure of every profile has a reason here, and nothing else does."""

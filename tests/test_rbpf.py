@@ -175,6 +175,28 @@ def test_the_window_takes_the_posterior_mode_not_the_likelihood_mode() -> None:
     assert abs(second_pose(RbpfConfig(particles=1, proposal=pc)) + 0.25) < 0.06
 
 
+def test_an_optimum_on_the_windows_edge_is_searched_again_around_it() -> None:
+    # a room's corner, then the same walls seen from 0.95 m on while the odometry says 0.25 m (a slip): a
+    # window of ±0.3 m stops on its edge at 0.55 m; searched again around each optimum on the edge it
+    # reaches 0.85 m (edge again), then 0.95 m (inside: no further search)
+    walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
+             np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
+    scan = np.concatenate(walls)
+
+    def second(recentres: int) -> tuple[float, int]:
+        pc = ProposalConfig(search_xy_m=0.3, search_yaw_rad=0.04, climb_max_iters=0, window_recentres=recentres)
+        f = Rbpf(RbpfConfig(particles=1, proposal=pc), np.random.default_rng(0))
+        f.update(scan, np.zeros(2), np.zeros(3))
+        step = f.update(scan - [0.95, 0.0], np.zeros(2), np.array([0.25, 0.0, 0.0]))
+        assert step.updated
+        return float(step.pose[0]), f.summary()["recentred"]
+
+    assert second(0) == pytest.approx((0.55, 0))  # the prediction (0.25) + the window's edge (0.3)
+    assert second(1) == pytest.approx((0.85, 1))
+    assert second(2) == pytest.approx((0.95, 2))
+    assert second(4) == pytest.approx((0.95, 2))
+
+
 def test_tiles_count_their_copies_and_fresh_allocations() -> None:
     from pfslam.maps import TiledMaps
 
