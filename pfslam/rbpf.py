@@ -202,9 +202,12 @@ class ProposalConfig:
         each step still pays for its distance. Only translation: on the heading edge, recentring
         followed Intel's stale scans (the odometry's heading spikes, which ``stale_search_yaw_rad``
         deals with) and broke seed 0 (1.33 m, against 0.0285 m recentring on ``x``, ``y`` only).
-        Measured, 30 particles, seed 0, relation error (hit ratio 0.3): FR079 with the window at
-        ±0.3 m / ±0.1 rad 0.316 m without, 0.0374 m with 2; at the profile's window Intel 0.0288 →
-        0.0285, MIT CSAIL 0.0320 → 0.0318.
+        Measured, 30 particles, seed 0, relation error (the ``rbpf`` profile with 2): FR079 with the
+        window at ±0.3 m / ±0.1 rad 0.316 m without, 0.0374 m with; at the profile's window Intel
+        0.0288 → 0.0285, FR079 0.0374 → 0.0374, MIT CSAIL 0.0320 → 0.0318. **Off in the profile**:
+        with it, Intel broke under σ ×2 (1.26 m), ``min_fit_ratio`` ×0.5 (0.69 m), ``stale_fit_gain``
+        ×2 (0.26 m) and the hit ratio ×2 (0.24 m); without it, only the last of these breaks
+        (``sweeps/results/rbpf_recentre_sensitivity/``): one break mended, three made.
     """
 
     mode: str = "optimum"
@@ -311,6 +314,11 @@ class RbpfConfig:
         too (0.075 m): per beam, walls lose more than people. Per scan (``count_per_scan``, with the
         heavy tails), seed 0 only: Intel 0.0433 m (the default: 0.563, its loop left open), FR079
         0.064 (0.0706), MIT CSAIL 0.0353 (0.0345): better on two logs, worse on one, one seed; off.
+        (The ``rbpf`` profile sets 0.3.) 0.15 with ``proposal.window_recentres`` 2, tried as the middle
+        of the profile's measured window (0.15 and 0.3 hold, 0.6 breaks Intel), seed 0: Intel 0.0263,
+        FR079 0.0384, MIT CSAIL 0.0300, but Intel then broke under other constants' ×0.5 / ×2
+        (``sensor.sigma_m`` ×2 0.41 m, ``stale_fit_gain`` ×0.5 0.77 m; ``stale_fit_gain`` ×2,
+        ``min_fit_ratio`` ×0.5 and ``stale_search_yaw_rad`` ×0.5 0.074–0.075 m, against 0.026): not taken.
     count_per_scan : bool
         The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
         (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);

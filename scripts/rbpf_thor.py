@@ -7,7 +7,7 @@
 
 Each cell runs ``pfslam run --dataset D --data-dir DIR --profile rbpf-thor --no-progress --out OUT/D_sS``
 (the same command a user types; printed before it starts); a cell whose ``metrics.json`` is there is not
-run again. The table (ATE, map F1, wall time, N_eff and tiles) goes to ``OUT/table.md`` and stdout, the
+run again (``--config FILE``: that configuration instead of the profile). The table (ATE, map F1, wall time, N_eff and tiles) goes to ``OUT/table.md`` and stdout, the
 metrics of every cell to ``OUT/table.json``; ``--table-only`` only rewrites them.
 """
 
@@ -27,9 +27,11 @@ ATE_TARGET_M = {"data_0": 0.05, "data_1": 0.05, "data_2": 0.05, "data_3": 0.05, 
 F1_TARGET = {"data_4": 0.85}
 
 
-def command(dataset: str, data_dir: str, out: Path, profile: str, max_scans: int | None) -> list[str]:
-    """The ``pfslam run`` command of one cell."""
-    cmd = [str(Path(sys.executable).with_name("pfslam")), "run", "--dataset", dataset, "--data-dir", data_dir, "--profile", profile,
+def command(dataset: str, data_dir: str, out: Path, profile: str, max_scans: int | None,
+            config: Path | None = None) -> list[str]:
+    """The ``pfslam run`` command of one cell (``config``: a TOML file instead of the profile)."""
+    chosen = ["--config", str(config)] if config is not None else ["--profile", profile]
+    cmd = [str(Path(sys.executable).with_name("pfslam")), "run", "--dataset", dataset, "--data-dir", data_dir, *chosen,
            "--no-progress", "--out", str(out)]
     return cmd + ([] if max_scans is None else ["--max-scans", str(max_scans)])
 
@@ -85,6 +87,8 @@ def main() -> int:
     p.add_argument("--datasets", nargs="+", default=["data_4", "data_0", "data_1", "data_2", "data_3"])
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--profile", default="rbpf-thor")
+    p.add_argument("--config", type=Path, default=None,
+                   help="a configuration TOML instead of --profile (e.g. base = \"rbpf-thor\" and one change)")
     p.add_argument("--jobs", type=int, default=1, help="cells run at once (each one process, one thread)")
     p.add_argument("--max-scans", type=int, default=None)
     p.add_argument("--table-only", action="store_true")
@@ -94,7 +98,7 @@ def main() -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     todo = [] if a.table_only else [(d, s) for d, s in cells if not (a.out / f"{d}_s{s}" / "metrics.json").exists()]
     with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
-        list(pool.map(lambda c: run_cell(command(c[0], sims[c[1]], a.out / f"{c[0]}_s{c[1]}", a.profile, a.max_scans),
+        list(pool.map(lambda c: run_cell(command(c[0], sims[c[1]], a.out / f"{c[0]}_s{c[1]}", a.profile, a.max_scans, a.config),
                                          a.out / f"{c[0]}_s{c[1]}"), todo))
     print(table(a.out, cells), end="")
     return 0
