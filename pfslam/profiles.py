@@ -140,8 +140,10 @@ RBPF = SlamConfig(
 # F1 0.85): 9 of issue 10's 15 cells met, against 5. Experimental, not a default.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True,
-                        "rbpf.min_hit_ratio": None,
-                        "rbpf.stale_search_yaw_rad": 0.0})  # measured with the fraction alone (not yet with the comparison)
+                        "rbpf.min_hit_ratio": None})
+# rbpf-thor decides "stale" by comparison as rbpf does (rbpf.stale_search_yaw_rad 1.05): its 15 cells were
+# first measured with the fraction alone (0); rerun with 1.05 (2026-12-21, scripts/rbpf_thor.py --config),
+# every cell came out the same in every column (ATE, F1, N_eff, resamples, tiles), no update skipped.
 
 PROFILES: dict[str, SlamConfig] = {"study": STUDY, "best": BEST, "scanmatch": SCANMATCH, "benchmark": BENCHMARK, "rbpf": RBPF,
                                    "rbpf-thor": RBPF_THOR}
@@ -208,7 +210,6 @@ REASONS["rbpf-thor"] = {
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
 }
-del REASONS["rbpf-thor"]["rbpf.stale_search_yaw_rad"]  # rbpf-thor keeps the fraction alone (not re-measured)
 del REASONS["rbpf-thor"]["rbpf.min_hit_ratio"]  # every cell ever hit stays in the field (the comment above RBPF_THOR)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
 :func:`pfslam.config.describe` writes beside each departure. ``tests/test_config.py`` checks that every
