@@ -775,22 +775,25 @@ class Rbpf:
         offsets, volume = self._window(float(self.moved[2]))
         if offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
-            centre, acc = start[b], np.zeros(3)
             owner = np.full(len(offsets), b)
-            lo, hi = offsets.min(axis=0), offsets.max(axis=0)  # the window's edges
-            for k in range(pc.window_recentres + 1):
-                cand = centre + offsets
+
+            def window_top(cand: F64) -> int:  # the posterior's best pose in the window, not the likelihood's
                 s = self.maps.score(cand, weight_pts, owner=owner)
-                s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate,
-                                                volume)  # the posterior, not the likelihood
-                top = int(np.argmax(s))
-                xy = offsets[top, :2]
-                edge = bool(np.any(((xy <= lo[:2]) | (xy >= hi[:2])) & (hi[:2] > lo[:2])))
-                if k == pc.window_recentres or not edge:
-                    break
-                acc = acc + offsets[top]  # the optimum is on the window's edge: search again around it
-                centre = cand[top]
-                self.recentred += 1
+                s = s + robust_motion_log_prior(se2_relative(pred[b], cand), sig, pc.odometry_outlier_rate, volume)
+                return int(np.argmax(s))
+
+            acc = np.zeros(3)  # the recentred windows' shift so far
+            cand = start[b] + offsets
+            top = window_top(cand)
+            if pc.window_recentres:
+                half_xy = np.abs(offsets[:, :2]).max()  # the window's x, y edge (0: a heading-only window)
+                for _ in range(pc.window_recentres):
+                    if half_xy == 0 or np.abs(offsets[top, :2]).max() < half_xy:
+                        break
+                    acc = acc + offsets[top]  # the optimum is on the window's edge: search again around it
+                    cand = cand[top] + offsets
+                    top = window_top(cand)
+                    self.recentred += 1
             if self._unfit(pts, cand[top], start[b], weight_pts):
                 tm["window_s"] += time.perf_counter() - t0
                 return None

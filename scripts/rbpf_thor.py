@@ -7,8 +7,9 @@
 
 Each cell runs ``pfslam run --dataset D --data-dir DIR --profile rbpf-thor --no-progress --out OUT/D_sS``
 (the same command a user types; printed before it starts); a cell whose ``metrics.json`` is there is not
-run again (``--config FILE``: that configuration instead of the profile). The table (ATE, map F1, wall time, N_eff and tiles) goes to ``OUT/table.md`` and stdout, the
-metrics of every cell to ``OUT/table.json``; ``--table-only`` only rewrites them.
+run again (``--config FILE``: that configuration instead of the profile). The table (ATE, map F1, wall
+time, N_eff and tiles) goes to ``OUT/table.md`` and stdout, the metrics of every cell to ``OUT/table.json``;
+``--table-only`` only rewrites them.
 """
 
 from __future__ import annotations
