@@ -195,19 +195,23 @@ class ProposalConfig:
         refines. Unbounded, 40 steps of 0.02 rad can carry a particle 0.8 rad round, onto a scan that is
         stale by that much.
     window_recentres : int
-        When the window's optimum lies on its edge in ``x`` or ``y``, search the whole window again
-        around that optimum, at most this many times: the optimum may lie beyond, and the window's
-        half-width then only says where the search starts, not how far it reaches (up to
-        ``(1 + window_recentres) · search_xy_m``). The prior stays the one about the prediction, so
-        each step still pays for its distance. Only translation: on the heading edge, recentring
-        followed Intel's stale scans (the odometry's heading spikes, which ``stale_search_yaw_rad``
-        deals with) and broke seed 0 (1.33 m, against 0.0285 m recentring on ``x``, ``y`` only).
-        Measured, 30 particles, seed 0, relation error (the ``rbpf`` profile with 2): FR079 with the
-        window at ±0.3 m / ±0.1 rad 0.316 m without, 0.0374 m with; at the profile's window Intel
-        0.0288 → 0.0285, FR079 0.0374 → 0.0374, MIT CSAIL 0.0320 → 0.0318. **Off in the profile**:
-        with it, Intel broke under σ ×2 (1.26 m), ``min_fit_ratio`` ×0.5 (0.69 m), ``stale_fit_gain``
-        ×2 (0.26 m) and the hit ratio ×2 (0.24 m); without it, only the last of these breaks
-        (``sweeps/results/rbpf_recentre_sensitivity/``): one break mended, three made.
+        When the window's optimum lies on its edge in ``x`` or ``y`` **and the scan fits under**
+        :attr:`RbpfConfig.min_fit_ratio` **there** (its end points within 2σ of a wall where the map knows
+        something: the criterion that skips an update; without ``min_fit_ratio``, on the edge alone),
+        search the whole window again around that optimum, at most this many times: the optimum may lie
+        beyond, and the window's half-width then only says where the search starts, not how far it
+        reaches (up to ``(1 + window_recentres) · search_xy_m``). A pose on the edge that fits is taken;
+        the window reaches further only for a scan that fits nowhere inside it. The prior stays the one
+        about the prediction, so each step still pays for its distance. Only translation: on the heading
+        edge, recentring followed Intel's stale scans (the odometry's heading spikes, which
+        ``stale_search_yaw_rad`` deals with) and broke seed 0 (1.33 m, against 0.0285 m on ``x``, ``y``
+        only). Measured, the ``rbpf`` profile with 2, 30 particles, seed 0, relation error: FR079 with the
+        window at ±0.3 m / ±0.1 rad 0.316 m without, 0.0372 m with (3 windows recentred); Intel with σ ×2
+        0.0285 m (1 recentred). Recentring on every edge optimum, fitting or not (commit 421ae9a, before
+        the fit decided), mended FR079 too (0.0374 m) but made Intel break under σ ×2 (1.26 m, 34
+        windows recentred: a far pose that fits no better won against the prior's capped cost),
+        ``min_fit_ratio`` ×0.5 (0.69 m), ``stale_fit_gain`` ×2 (0.26 m) and the hit ratio ×2 (0.24 m)
+        (``sweeps/results/rbpf_recentre_sensitivity/``).
     """
 
     mode: str = "optimum"
@@ -790,6 +794,8 @@ class Rbpf:
                 for _ in range(pc.window_recentres):
                     if half_xy == 0 or np.abs(offsets[top, :2]).max() < half_xy:
                         break
+                    if self.config.min_fit_ratio is not None and not self._fits_under(pts, cand[top]):
+                        break  # the edge's pose fits the scan (or too little is known to tell): take it
                     acc = acc + offsets[top]  # the optimum is on the window's edge: search again around it
                     cand = cand[top] + offsets
                     top = window_top(cand)
@@ -836,6 +842,11 @@ class Rbpf:
         s = self.maps.score(outer, weight_pts, owner=np.full(len(outer), self.best))
         far = self._fit(pts, outer[int(np.argmax(s))])
         return far is not None and far >= cfg.stale_fit_gain * fit
+
+    def _fits_under(self, pts: F64, pose: F64) -> bool:
+        """Whether the scan at ``pose`` fits under ``min_fit_ratio`` (:meth:`_fit`; ``False`` when too little is known)."""
+        fit, ratio = self._fit(pts, pose), self.config.min_fit_ratio
+        return ratio is not None and fit is not None and fit < ratio
 
     def _fit(self, pts: F64, pose: F64) -> float | None:
         """The fraction of ``pts`` at ``pose`` that fall where the heaviest map knows something and lie

@@ -197,6 +197,27 @@ def test_an_optimum_on_the_windows_edge_is_searched_again_around_it() -> None:
     assert second(4) == pytest.approx((0.95, 2))
 
 
+def test_with_min_fit_ratio_the_window_reaches_further_only_for_a_scan_that_fits_nowhere_in_it() -> None:
+    # the corner of the test above: at the window's edge (0.55 m) the two side walls fit, the far wall
+    # (41 of 123 points) is 0.4 m off; the window is searched again only while the edge's pose fits under
+    # min_fit_ratio
+    walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
+             np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
+    scan = np.concatenate(walls)
+
+    def second(min_fit_ratio: float) -> tuple[float, int]:
+        pc = ProposalConfig(search_xy_m=0.3, search_yaw_rad=0.04, climb_max_iters=0, window_recentres=2)
+        cfg = RbpfConfig(particles=1, proposal=pc, min_hit_ratio=0.3, min_fit_ratio=min_fit_ratio, max_skips=0)
+        f = Rbpf(cfg, np.random.default_rng(0))
+        f.update(scan, np.zeros(2), np.zeros(3))
+        step = f.update(scan - [0.95, 0.0], np.zeros(2), np.array([0.25, 0.0, 0.0]))
+        assert step.updated
+        return float(step.pose[0]), f.summary()["recentred"]
+
+    assert second(0.5) == pytest.approx((0.55, 0))  # two thirds of the points fit at the edge: taken there
+    assert second(0.9) == pytest.approx((0.95, 2))  # under 0.9 at 0.55 and 0.85 m: on to the walls
+
+
 def test_tiles_count_their_copies_and_fresh_allocations() -> None:
     from pfslam.maps import TiledMaps
 
