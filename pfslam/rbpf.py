@@ -211,7 +211,10 @@ class ProposalConfig:
         the fit decided), mended FR079 too (0.0374 m) but made Intel break under σ ×2 (1.26 m, 34
         windows recentred: a far pose that fits no better won against the prior's capped cost),
         ``min_fit_ratio`` ×0.5 (0.69 m), ``stale_fit_gain`` ×2 (0.26 m) and the hit ratio ×2 (0.24 m)
-        (``sweeps/results/rbpf_recentre_sensitivity/``).
+        (``sweeps/results/rbpf_recentre_sensitivity/``). **Off in the profile**: gated, together with the
+        hit ratio at 0.15 (``RbpfConfig.min_hit_ratio``), Intel's baseline broke (1.51 m, seed 0;
+        ``sweeps/results/rbpf_candidate_sensitivity/``), so the two are not independent and this one has
+        no table of its own yet.
     """
 
     mode: str = "optimum"
