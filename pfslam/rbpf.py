@@ -152,7 +152,9 @@ class ProposalConfig:
         decorrelated points of the sensor model plus the motion prior (:func:`motion_log_prior`);
         the particles that take it are shifted by the correction it finds before climbing (0
         half-widths: no window). On Intel, ±0.3 m / ±0.1 rad is not enough
-        (one particle: 0.75 m against 0.046 m with ±0.6 m / ±0.2 rad).
+        (one particle: 0.75 m against 0.046 m with ±0.6 m / ±0.2 rad). The ``rbpf`` profile's ±0.6 m /
+        ±0.2 rad is narrow on both sides: halved, FR079 breaks (0.316 m); doubled, Intel breaks one
+        seed in three (0.854 m at seed 1; 0.508 m at seed 0 with the hit ratio 0.15).
     search_share : float
         The fraction of the particles (the heaviest always among them, the others drawn at random) that
         take the window's correction; the rest climb from their own prediction. A wrong correction
@@ -326,6 +328,10 @@ class RbpfConfig:
         FR079 0.0384, MIT CSAIL 0.0300, but Intel then broke under other constants' ×0.5 / ×2
         (``sensor.sigma_m`` ×2 0.41 m, ``stale_fit_gain`` ×0.5 0.77 m; ``stale_fit_gain`` ×2,
         ``min_fit_ratio`` ×0.5 and ``stale_search_yaw_rad`` ×0.5 0.074–0.075 m, against 0.026): not taken.
+        0.15 alone, its whole table at seed 0 (``sweeps/results/rbpf_hit015_sensitivity/``): Intel
+        0.0261, FR079 0.0384, MIT CSAIL 0.0300; 0.075 and 0.3 hold on every log, but the window ×0.5
+        breaks FR079 (0.311 m, as at 0.3) and ×2 Intel (0.508 m; at 0.3 that cell breaks at seed 1,
+        0.854 m). One break fewer than 0.3; not yet taken (its particle sweep not run).
     count_per_scan : bool
         The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
         (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);
