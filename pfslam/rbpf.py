@@ -331,7 +331,8 @@ class RbpfConfig:
         0.15 alone, its whole table at seed 0 (``sweeps/results/rbpf_hit015_sensitivity/``): Intel
         0.0261, FR079 0.0384, MIT CSAIL 0.0300; 0.075 and 0.3 hold on every log, but the window ×0.5
         breaks FR079 (0.311 m, as at 0.3) and ×2 Intel (0.508 m; at 0.3 that cell breaks at seed 1,
-        0.854 m). One break fewer than 0.3; not yet taken (its particle sweep not run).
+        0.854 m); and with 5 particles Intel broke at seed 2 (1.52 m, ``sweeps/results/rbpf_hit015_particles/``),
+        where 0.3 holds in all 36 particle runs: not taken.
     count_per_scan : bool
         The maps count a cell at most one hit or one miss per scan, and no miss where the scan hit it
         (as the one-particle ``benchmark`` profile's :class:`pfslam.frontend.hitmiss.HitMissCounts`);
