@@ -115,6 +115,21 @@ class SensorModelConfig:
         a corridor whose end is out of sight (THOR's tilted lidar meets the floor at ~12 m) every update
         slid back by 5–10 cm and data_4 came out 17 m off. An end point in unexplored space is evidence of
         nothing about the pose, so it is left out, the same points for every pose compared.
+    weigh_unfit : bool
+        Weigh the particles on a scan that fits no pose of the window (under
+        :attr:`RbpfConfig.min_fit_ratio` at its best pose) and is taken all the same (not stale by
+        ``stale_search_yaw_rad``'s comparison, or ``max_skips`` reached). The model says that the map
+        explains each end point but for Gaussian noise; at a scan where most of the end points that fall
+        on known cells are farther than 2σ from any wall (people, clutter, a stale scan) the map does not
+        explain it, and the likelihood ratio between two particles' maps is then a ratio of how each
+        happens to be wrong. ``False``: such an update moves the particles and writes their maps, but
+        leaves their weights as they were, so the particles that disagree survive until a scan that fits
+        decides. Without ``min_fit_ratio`` every scan is weighed. Intel, 30 particles, around scans
+        11437–11600 (the robot turns in place among people; every pose fits 35–55 % of the points): with the
+        window ×2 (±1.2 m, ±0.4 rad) the update at 11437 took a pose 1.27 m away that fitted 49 % against
+        38 % near the prediction, a gain of 48 in log-likelihood against the heavy-tailed prior's cost of
+        12.5; all of the particles that did not jump were resampled away, and the run broke (seed 1,
+        0.854 m). See :class:`RbpfConfig` for what ``False`` measured.
     """
 
     sigma_m: float = 0.05
@@ -123,6 +138,7 @@ class SensorModelConfig:
     correlation_m: float = 0.3
     match_spacing_m: float = 0.0
     skip_unknown: bool = False
+    weigh_unfit: bool = True
 
     def __post_init__(self) -> None:
         positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
@@ -583,6 +599,7 @@ class Rbpf:
         self._skips_in_row = 0
         self._calls = 0  # scans given to update
         self.recentred = 0  # windows searched again around an optimum on the edge (window_recentres)
+        self.unweighed = 0  # updates taken but not weighed (SensorModelConfig.weigh_unfit)
 
     @property
     def n_updates(self) -> int:
@@ -735,7 +752,8 @@ class Rbpf:
         """What the filter did so far, JSON-ready: ``N_eff``, resampling, tiles and where the time went.
 
         Keys: ``particles``, ``updates`` (after the first scan's), ``resamples``, ``skipped`` (updates
-        skipped by ``min_fit_ratio``), ``recentred`` (windows searched again, ``window_recentres``), ``neff`` (``mean``,
+        skipped by ``min_fit_ratio``), ``recentred`` (windows searched again, ``window_recentres``), ``unweighed``
+        (updates taken but not weighed, ``sensor.weigh_unfit``), ``neff`` (``mean``,
         ``median``, ``min``, ``max``, ``p10``, ``below_threshold``: the fraction of updates with ``N_eff``
         under the resampling threshold), ``tiles`` (:class:`~pfslam.maps.tiles.TileStats` at the end, plus
         ``peak_tiles_live``, ``peak_bytes_per_particle``: the live tiles at their most, and ``pool_bytes``:
@@ -760,7 +778,7 @@ class Rbpf:
         tiles.update(peak_tiles_live=peak, peak_bytes_per_particle=(peak * st.tile_bytes + st.table_bytes) / cfg.particles,
                      pool_bytes=st.tiles_high * st.tile_bytes)
         return dict(particles=cfg.particles, updates=len(ne), resamples=int(np.sum(self.resampled)),
-                    skipped=len(self.skipped), recentred=self.recentred, neff=neff,
+                    skipped=len(self.skipped), recentred=self.recentred, unweighed=self.unweighed, neff=neff,
                     tiles=tiles, timings=dict(self.timings, other_s=self.timings["update_s"] - sum(
                         v for k, v in self.timings.items() if k not in ("update_s", "refine_s"))))
 
@@ -787,6 +805,7 @@ class Rbpf:
             start = se2_compose(pred, self.rng.normal(0.0, 1.0, size=(n, 3)) * sig)
         tm, t0 = self.timings, time.perf_counter()
         offsets, volume = self._window(float(self.moved[2]))
+        unweighed = False  # SensorModelConfig.weigh_unfit
         if offsets is not None:  # the window is scored on the decorrelated points (3-4x fewer)
             b = self.best
             owner = np.full(len(offsets), b)
@@ -810,9 +829,12 @@ class Rbpf:
                     cand = cand[top] + offsets
                     top = window_top(cand)
                     self.recentred += 1
-            if self._unfit(pts, cand[top], start[b], weight_pts):
+            fit = self._fit(pts, cand[top]) if self.config.min_fit_ratio is not None else None
+            if self._unfit(pts, fit, start[b], weight_pts):
                 tm["window_s"] += time.perf_counter() - t0
                 return None
+            ratio = self.config.min_fit_ratio
+            unweighed = not sc.weigh_unfit and ratio is not None and fit is not None and fit < ratio
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
@@ -834,16 +856,19 @@ class Rbpf:
             lw: F64 = self.maps.score(opt, weight_pts)
         else:
             opt, lw = self._sample_gaussian(opt, pred, sig, weight_pts)
+        if unweighed:  # the scan fits nowhere: it moves the particles and writes their maps, but does not judge them
+            lw = np.zeros(n)
+            self.unweighed += 1
         tm["weight_s"] += time.perf_counter() - t2
         return opt, lw
 
-    def _unfit(self, pts: F64, pose: F64, centre: F64, weight_pts: F64) -> bool:
-        """Whether ``min_fit_ratio`` skips an update whose heaviest particle's best window pose is ``pose``
-        (its window centred on ``centre``; ``weight_pts`` score the outer poses of ``stale_search_yaw_rad``)."""
+    def _unfit(self, pts: F64, fit: float | None, centre: F64, weight_pts: F64) -> bool:
+        """Whether ``min_fit_ratio`` skips an update whose heaviest particle's best window pose fits
+        ``fit`` of the points (:meth:`_fit`; its window centred on ``centre``; ``weight_pts`` score the outer
+        poses of ``stale_search_yaw_rad``)."""
         cfg = self.config
         if cfg.min_fit_ratio is None or self._skips_in_row >= cfg.max_skips:
             return False
-        fit = self._fit(pts, pose)
         if fit is None or fit >= cfg.min_fit_ratio:
             return False
         if cfg.stale_search_yaw_rad <= 0.0:

@@ -107,6 +107,7 @@ def main() -> int:
                    "realtime_cpu": round(log.duration_s / cpu, 1), "offset_s": res.odom_time_offset_s,
                    "updates": len(res.update_scans), "resampled": int(res.resampled.sum()),
                    "recentred": res.filter.recentred if res.filter is not None else None,
+                   "unweighed": res.filter.unweighed if res.filter is not None else None,
                    "neff_median": round(float(sum(sorted(res.neff)[len(res.neff) // 2: len(res.neff) // 2 + 1])), 2),
                    "timings": {k: round(v, 1) for k, v in res.timings.items()},
                    "tiles_live": res.stats.tiles_live, "tiles_shared": res.stats.tiles_shared,

@@ -218,6 +218,34 @@ def test_with_min_fit_ratio_the_window_reaches_further_only_for_a_scan_that_fits
     assert second(0.9) == pytest.approx((0.95, 2))  # under 0.9 at 0.55 and 0.85 m: on to the walls
 
 
+def test_a_scan_that_fits_nowhere_is_taken_without_weighing_the_particles_when_asked() -> None:
+    # the corner of the tests above, moved 0.95 m with a window of 0.3 m and no climb: no pose fits two
+    # thirds of the points, max_skips 0 takes the update all the same
+    walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
+             np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
+    scan = np.concatenate(walls)
+
+    def second(weigh: bool, min_fit_ratio: float | None) -> tuple[np.ndarray, int]:
+        cfg = RbpfConfig(particles=8, proposal=ProposalConfig(search_xy_m=0.3, search_yaw_rad=0.04, climb_max_iters=0),
+                         sensor=SensorModelConfig(weigh_unfit=weigh), min_hit_ratio=0.3,
+                         min_fit_ratio=min_fit_ratio, max_skips=0, resample_threshold=0.0)
+        f = Rbpf(cfg, np.random.default_rng(0))
+        f.update(scan, np.zeros(2), np.zeros(3))
+        step = f.update(scan - [0.95, 0.0], np.zeros(2), np.array([0.25, 0.0, 0.0]))
+        assert step.updated
+        return f.log_w.copy(), f.summary()["unweighed"]
+
+    uniform = np.full(8, -np.log(8))
+    weighed, n = second(True, 0.9)
+    assert n == 0 and np.ptp(weighed) > 1.0  # the particles' noisy starts score apart
+    lw, n = second(False, 0.9)
+    assert n == 1 and lw == pytest.approx(uniform)
+    lw, n = second(False, 0.5)  # two thirds fit at the window's edge: an ordinary update, weighed
+    assert n == 0 and np.ptp(lw) > 1.0
+    lw, n = second(False, None)  # without the gate every scan is weighed
+    assert n == 0 and np.ptp(lw) > 1.0
+
+
 def test_tiles_count_their_copies_and_fresh_allocations() -> None:
     from pfslam.maps import TiledMaps
 
