@@ -84,6 +84,10 @@ BENCHMARK = SCANMATCH.with_({
 # particle's climb kept inside the window's box about its start (rbpf.proposal.climb_box).
 # Relation error, 30 particles, seeds 0 / 1 / 2 (scripts/rbpf_freiburg.py), scored on the laser's poses:
 #   Intel 0.0288 / 0.0290 / 0.0281   FR079 0.0374 / 0.0371 / 0.0377   MIT CSAIL 0.0320 / 0.0327 / 0.0326
+# and at more seeds (2026-12-22, sweeps/results/rbpf_particles/seeds_3_8.jsonl): Intel seeds 3-8 0.0285 /
+# 0.0281 / 0.4217 / 0.0296 / 0.0282 / 0.0294, FR079 seeds 3-4 0.0375 / 0.0379, MIT CSAIL 0.0334 / 0.0327:
+# Intel breaks at one seed in nine (seed 5 leaves a closing run by over 1 m at scan 11585, where the
+# robot turns in place among people and no pose fits the scans well).
 # FR079's numbers below (and every FR079 number measured before 2026-12-21) score the base's poses, 0.04 m
 # behind the laser whose motions the relations are (pfslam.eval.metrics.relation_errors, mount): the
 # same runs scored on the laser give 0.0568 / 0.0558 / 0.0564 -> 0.0374 / 0.0371 / 0.0377. Intel's and MIT

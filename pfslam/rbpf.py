@@ -49,8 +49,10 @@ pose in the window fits such a scan; written into the maps at a wrong heading, i
 particle on a corrupted map. ``RbpfConfig.min_fit_ratio`` skips the update instead (the odometry keeps
 adding up until a scan fits again): 30 particles, seeds 0 / 1 / 2, Intel 0.0287 / 0.0287 / 0.0276 m
 (without it 0.0277 / 0.715 / 0.0275), FR079 and MIT CSAIL within 2 % of their values without it. Not
-every break is gone: with 100 particles seed 0 broke (0.828 m; ``sweeps/results/rbpf_particles``), the
-cause not yet found.
+every break is gone: with 100 particles seed 0 broke (0.828 m; ``sweeps/results/rbpf_particles``, before
+the climb's box mended it), and the ``rbpf`` profile breaks Intel at one seed in nine (seeds 0–8; seed 5:
+0.42 m, leaving a closing run at scan 11585, in the stretch 11437–11600 where the robot turns in place
+among people and every pose fits 35–55 % of the points; ``sweeps/results/rbpf_particles/seeds_3_8.jsonl``).
 
 **Output.** The estimate is the heaviest particle; :meth:`Rbpf.best_path` walks its ancestry back
 through every update (each particle's whole path is recoverable), and :meth:`Rbpf.map` is its map.
@@ -129,7 +131,14 @@ class SensorModelConfig:
         window ×2 (±1.2 m, ±0.4 rad) the update at 11437 took a pose 1.27 m away that fitted 49 % against
         38 % near the prediction, a gain of 48 in log-likelihood against the heavy-tailed prior's cost of
         12.5; all of the particles that did not jump were resampled away, and the run broke (seed 1,
-        0.854 m). See :class:`RbpfConfig` for what ``False`` measured.
+        0.854 m). **Measured and rejected** (``sweeps/results/rbpf_unweighed_sensitivity/``, 30 particles):
+        ``False`` mends that cell (seeds 0 / 1 / 2: 0.0282 / 0.0282 / 0.0274 m, against 0.0283 / 0.854 /
+        0.0273) and leaves the profile's own runs as they were (seed 0: Intel 0.0291, FR079 0.0374, MIT
+        CSAIL 0.0322), but it breaks four other cells: σ ×0.5 on FR079 (0.496 m: the gate counts points
+        within 2σ, so at half the σ many more scans go unweighed), the correlation length ×0.5 and ×2 on
+        Intel (0.576 and 0.713 m, where the profile holds), and the window ×0.5 on FR079 at seeds 1 and 2
+        (0.411 and 0.386 m, as the profile's). Keeping more hypotheses alive through scans that fit nowhere
+        kept wrong ones as often as right ones. So ``True``, GMapping's.
     """
 
     sigma_m: float = 0.05
