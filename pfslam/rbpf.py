@@ -126,15 +126,15 @@ class SensorModelConfig:
         explain it, and the likelihood ratio between two particles' maps is then a ratio of how each
         happens to be wrong. ``False``: such an update moves the particles and writes their maps, but
         leaves their weights as they were, so the particles that disagree survive until a scan that fits
-        decides. Without ``min_fit_ratio`` every scan is weighed. Intel, 30 particles, around scans
+        decides. Without ``min_fit_ratio`` (or without the window) every scan is weighed. Intel, 30 particles, around scans
         11437–11600 (the robot turns in place among people; every pose fits 35–55 % of the points): with the
         window ×2 (±1.2 m, ±0.4 rad) the update at 11437 took a pose 1.27 m away that fitted 49 % against
         38 % near the prediction, a gain of 48 in log-likelihood against the heavy-tailed prior's cost of
         12.5; all of the particles that did not jump were resampled away, and the run broke (seed 1,
         0.854 m). **Measured and rejected** (``sweeps/results/rbpf_unweighed_sensitivity/``, 30 particles):
         ``False`` mends that cell (seeds 0 / 1 / 2: 0.0282 / 0.0282 / 0.0274 m, against 0.0283 / 0.854 /
-        0.0273) and leaves the profile's own runs as they were (seed 0: Intel 0.0291, FR079 0.0374, MIT
-        CSAIL 0.0322), but it breaks four other cells: σ ×0.5 on FR079 (0.496 m: the gate counts points
+        0.0273) and leaves the profile's own runs within 1 % (seed 0: Intel 0.0291, FR079 0.0374, MIT
+        CSAIL 0.0322, against 0.0288 / 0.0374 / 0.0320), but it breaks four other cells: σ ×0.5 on FR079 (0.496 m: the gate counts points
         within 2σ, so at half the σ many more scans go unweighed), the correlation length ×0.5 and ×2 on
         Intel (0.576 and 0.713 m, where the profile holds), and the window ×0.5 on FR079 at seeds 1 and 2
         (0.411 and 0.386 m, as the profile's). Keeping more hypotheses alive through scans that fit nowhere
