@@ -126,16 +126,16 @@ class SensorModelConfig:
         explain it, and the likelihood ratio between two particles' maps is then a ratio of how each
         happens to be wrong. ``False``: such an update moves the particles and writes their maps, but
         leaves their weights as they were, so the particles that disagree survive until a scan that fits
-        decides. Without ``min_fit_ratio`` (or without the window) every scan is weighed. Intel, 30 particles, around scans
-        11437–11600 (the robot turns in place among people; every pose fits 35–55 % of the points): with the
-        window ×2 (±1.2 m, ±0.4 rad) the update at 11437 took a pose 1.27 m away that fitted 49 % against
+        decides. Without ``min_fit_ratio`` (or without the window) every scan is weighed. Intel, 30
+        particles, around scans 11437–11600 (the robot turns in place among people; every pose fits
+        35–55 % of the points): with the window ×2 (±1.2 m, ±0.4 rad) the update at 11437 took a pose 1.27 m away that fitted 49 % against
         38 % near the prediction, a gain of 48 in log-likelihood against the heavy-tailed prior's cost of
         12.5; all of the particles that did not jump were resampled away, and the run broke (seed 1,
         0.854 m). **Measured and rejected** (``sweeps/results/rbpf_unweighed_sensitivity/``, 30 particles):
         ``False`` mends that cell (seeds 0 / 1 / 2: 0.0282 / 0.0282 / 0.0274 m, against 0.0283 / 0.854 /
         0.0273) and leaves the profile's own runs within 1 % (seed 0: Intel 0.0291, FR079 0.0374, MIT
-        CSAIL 0.0322, against 0.0288 / 0.0374 / 0.0320), but it breaks four other cells: σ ×0.5 on FR079 (0.496 m: the gate counts points
-        within 2σ, so at half the σ many more scans go unweighed), the correlation length ×0.5 and ×2 on
+        CSAIL 0.0322, against 0.0288 / 0.0374 / 0.0320), but it breaks four other cells: σ ×0.5 on
+        FR079 (0.496 m: the gate counts points within 2σ, so at half the σ many more scans go unweighed), the correlation length ×0.5 and ×2 on
         Intel (0.576 and 0.713 m, where the profile holds), and the window ×0.5 on FR079 at seeds 1 and 2
         (0.411 and 0.386 m, as the profile's). Keeping more hypotheses alive through scans that fit nowhere
         kept wrong ones as often as right ones. So ``True``, GMapping's.
@@ -842,8 +842,7 @@ class Rbpf:
             if self._unfit(pts, fit, start[b], weight_pts):
                 tm["window_s"] += time.perf_counter() - t0
                 return None
-            ratio = self.config.min_fit_ratio
-            unweighed = not sc.weigh_unfit and ratio is not None and fit is not None and fit < ratio
+            unweighed = not sc.weigh_unfit and self._under_ratio(fit)
             take = self.rng.permutation(n)[: max(1, int(math.ceil(pc.search_share * n)))]
             take[0] = b  # the heaviest always; the others keep their own start (a mixture proposal)
             start = start.copy()
@@ -876,9 +875,7 @@ class Rbpf:
         ``fit`` of the points (:meth:`_fit`; its window centred on ``centre``; ``weight_pts`` score the outer
         poses of ``stale_search_yaw_rad``)."""
         cfg = self.config
-        if cfg.min_fit_ratio is None or self._skips_in_row >= cfg.max_skips:
-            return False
-        if fit is None or fit >= cfg.min_fit_ratio:
+        if self._skips_in_row >= cfg.max_skips or fit is None or not self._under_ratio(fit):
             return False
         if cfg.stale_search_yaw_rad <= 0.0:
             return True
@@ -888,8 +885,12 @@ class Rbpf:
         return far is not None and far >= cfg.stale_fit_gain * fit
 
     def _fits_under(self, pts: F64, pose: F64) -> bool:
-        """Whether the scan at ``pose`` fits under ``min_fit_ratio`` (:meth:`_fit`; ``False`` when too little is known)."""
-        fit, ratio = self._fit(pts, pose), self.config.min_fit_ratio
+        """Whether the scan at ``pose`` fits under ``min_fit_ratio`` (:meth:`_fit`, :meth:`_under_ratio`)."""
+        return self._under_ratio(self._fit(pts, pose))
+
+    def _under_ratio(self, fit: float | None) -> bool:
+        """Whether a fit of :meth:`_fit` is under ``min_fit_ratio`` (``False`` without it, or when too little is known)."""
+        ratio = self.config.min_fit_ratio
         return ratio is not None and fit is not None and fit < ratio
 
     def _fit(self, pts: F64, pose: F64) -> float | None:
