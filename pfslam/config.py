@@ -22,6 +22,7 @@ section, and each section checks its own values when it is made::
       pose_graph   PoseGraphConfig        loop closure (pfslam.backend)
         odometry, constraints (with its own matcher), optimization
       time_offset  TimeOffsetConfig       the odometry's time offset (pfslam.frontend.timeoffset)
+      odometry_scale OdometryScaleConfig  the odometry's distance scale, online (pfslam.frontend.odomscale)
       rbpf         RbpfSection            per-particle maps, the RBPF (pfslam.rbpf, pfslam.maps)
         sensor, proposal
 
@@ -40,6 +41,7 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 from .checks import at_least_one, non_negative, one_of, optional_positive, positive
+from .frontend.odomscale import OdometryScaleConfig
 from .mapping import LOG4
 from .motion import noise_vector
 from .rbpf import ProposalConfig as RbpfProposalConfig
@@ -685,7 +687,7 @@ class SlamConfig:
         Number of particles ``N`` (the study: 1200 and 2000).
     seed : int or None
         ``None``: nondeterministic; every integer (0 included) is deterministic.
-    scan, motion, gating, map, weighting, proposal, resample, estimate, pose_graph, time_offset
+    scan, motion, gating, map, weighting, proposal, resample, estimate, pose_graph, time_offset, odometry_scale, rbpf
         One section per component (see the module docstring).
 
     The rules that span components are checked here: motion gating moves the particles by the
@@ -706,6 +708,7 @@ class SlamConfig:
     estimate: EstimateConfig = field(default_factory=EstimateConfig)
     pose_graph: PoseGraphConfig = field(default_factory=PoseGraphConfig)
     time_offset: TimeOffsetConfig = field(default_factory=TimeOffsetConfig)
+    odometry_scale: OdometryScaleConfig = field(default_factory=OdometryScaleConfig)
     rbpf: RbpfSection = field(default_factory=RbpfSection)
 
     def __post_init__(self) -> None:
@@ -730,6 +733,8 @@ class SlamConfig:
                 raise ValueError("SlamConfig: pose_graph.enabled does not support proposal.matcher.field.cleared_logodds or min_hit_ratio")
         if self.rbpf.enabled:
             self._check_rbpf()
+        elif self.odometry_scale.enabled:
+            raise ValueError("SlamConfig: odometry_scale.enabled needs rbpf.enabled (the scale is estimated from the RBPF's best path)")
 
     def _check_rbpf(self) -> None:
         """The rules of ``rbpf.enabled``: what the per-particle filter reads from the other sections."""
@@ -795,7 +800,7 @@ _SECTIONS: dict[str, type] = {
     "scan": ScanConfig, "motion": MotionConfig, "gating": GatingConfig, "map": MapConfig,
     "weighting": WeightingConfig, "proposal": ProposalConfig, "resample": ResampleConfig,
     "estimate": EstimateConfig, "pose_graph": PoseGraphConfig, "time_offset": TimeOffsetConfig,
-    "rbpf": RbpfSection,
+    "odometry_scale": OdometryScaleConfig, "rbpf": RbpfSection,
 }  # fmt: skip
 
 

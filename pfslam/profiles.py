@@ -144,7 +144,7 @@ RBPF = SlamConfig(
 # F1 0.85): 9 of issue 10's 15 cells met, against 5. Experimental, not a default.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True,
-                        "rbpf.min_hit_ratio": None})
+                        "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True})
 # rbpf-thor decides "stale" by comparison as rbpf does (rbpf.stale_search_yaw_rad 1.05): its 15 cells were
 # first measured with the fraction alone (0); rerun with 1.05 (2026-12-21, scripts/rbpf_thor.py --config),
 # every cell came out the same in every column (ATE, F1, N_eff, resamples, tiles), no update skipped.
@@ -213,6 +213,7 @@ REASONS["rbpf-thor"] = {
     "rbpf.trace_misses": "the tiles trace each beam's free cells, so the map knows where no beam has been",
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
+    "odometry_scale.enabled": "the odometry's distances are corrected by a scale estimated from the best path: along a corridor nothing else fixes the distance, and THOR's odometry is 2-3 % off",
 }
 del REASONS["rbpf-thor"]["rbpf.min_hit_ratio"]  # every cell ever hit stays in the field (the comment above RBPF_THOR)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
@@ -225,7 +226,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, every cell ever hit kept, the climb held by the odometry (experimental)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, every cell ever hit kept, the climb held by the odometry, its scale estimated (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 

@@ -116,7 +116,14 @@ class SensorModelConfig:
         a scan that reaches past what earlier scans saw scores better moved back onto the known part: along
         a corridor whose end is out of sight (THOR's tilted lidar meets the floor at ~12 m) every update
         slid back by 5–10 cm and data_4 came out 17 m off. An end point in unexplored space is evidence of
-        nothing about the pose, so it is left out, the same points for every pose compared.
+        nothing about the pose, so it is left out, the same points for every pose compared. Unexplored
+        means the point's own cell: no beam hit or crossed it (:meth:`pfslam.maps.TiledMaps.known` with
+        ``margin_cells=0``). With the 3 × 3 margin of the fit gate, the wall cell just past the last one hit
+        counted as known (the ground beams had cleared the floor beside it), read the distance back to that
+        hit and pulled the pose back: data_4, simulator seed 0, with the odometry's scale estimated
+        (:mod:`pfslam.frontend.odomscale`), the scale fell from 1.025 to 0.99 along the east and north
+        corridors, where the matcher alone decides it, and the run ended 1.45 m off; with the own cell,
+        1.017–1.030 all the way and 0.063 m.
     weigh_unfit : bool
         Weigh the particles on a scan that fits no pose of the window (under
         :attr:`RbpfConfig.min_fit_ratio` at its best pose) and is taken all the same (not stale by
@@ -805,7 +812,7 @@ class Rbpf:
         n = self.config.particles
         pred = se2_compose(self.poses, self.moved)
         if sc.skip_unknown:
-            pts = pts[self.maps.known(pred[self.best], pts, self.best)]
+            pts = pts[self.maps.known(pred[self.best], pts, self.best, margin_cells=0)]
         sig = np.array([pc.noise_xy_m, pc.noise_xy_m, pc.noise_yaw_rad]) + pc.noise_per_motion * np.array([dist, dist, turn])
         match_pts = decorrelated_points(pts, sc.match_spacing_m)
         weight_pts = decorrelated_points(pts, sc.correlation_m)

@@ -42,6 +42,7 @@ from .backend.loopclosure import compose_at_scans
 from .config import SlamConfig
 from .estimate import ESTIMATORS
 from .frontend.gating import UpdateGate
+from .frontend.odomscale import OdometryScale
 from .frontend.proposal import ScanMatchProposal
 from .frontend.timeoffset import estimate_time_offset, shift_odometry
 from .geometry import body_to_map_xy, se2_compose, se2_relative
@@ -141,6 +142,8 @@ class ParticleSlam:
         self.resampler = Resampler(c.resample)
         self.graph = GraphMapper(c.pose_graph, c.map.resolution_m) if c.pose_graph.enabled else None
         self.rbpf = Rbpf(rbpf_config(c), self.rng) if c.rbpf.enabled else None
+        self.odometry_scale = OdometryScale(c.odometry_scale) if c.odometry_scale.enabled else None
+        self._raw_since_update = np.zeros(3)  # the raw odometry since the RBPF's last update (odometry_scale)
         self.poses = np.zeros((c.particles, 3))
         self.log_w = np.full(c.particles, -math.log(c.particles))
         self.timings: dict[str, float] = dict(predict_s=0.0, update_s=0.0, map_s=0.0, resample_s=0.0, scan_s=0.0)
@@ -287,11 +290,20 @@ class ParticleSlam:
         assert self.rbpf is not None
         inc = np.zeros(3) if self._odom is None else se2_relative(self._odom, odom)
         self._odom = odom
+        scale = self.odometry_scale
+        if scale is not None:
+            self._raw_since_update = se2_compose(self._raw_since_update, inc)
+            inc = scale.correct(inc)
         with self._timed("scan_s"):
             sp = self.classifier.classify(ranges_m, joints_rad, angles_rad)
         with self._timed("update_s"):
             st = self.rbpf.update(sp.hits_xy_m, sp.origin_xy_m, inc, sp.vertices_xy_m)
         up = st.updated and k > 0
+        if scale is not None and up:
+            scale.observe(self._raw_since_update)
+            self._raw_since_update = np.zeros(3)
+            if scale.due():
+                scale.refit(self.rbpf.best_path())
         return Step(k, st.pose, updated=up, update_pose=st.pose if up else None,
                     neff=math.nan if st.neff is None else st.neff, resampled=st.resampled,
                     node=self.rbpf.n_updates - 1, node_offset=self.rbpf.moved.copy())  # fmt: skip
@@ -388,6 +400,15 @@ class SlamResult:
     def scans_per_s(self) -> float:
         """Scans processed per second of wall time."""
         return len(self.pose) / max(self.timings["wall_s"], 1e-12)
+
+
+def _rbpf_summary(slam: ParticleSlam) -> dict[str, Any]:
+    """The RBPF's :meth:`~pfslam.rbpf.Rbpf.summary`, with the odometry scale's when it was estimated."""
+    assert slam.rbpf is not None
+    out = slam.rbpf.summary()
+    if slam.odometry_scale is not None:
+        out["odometry_scale"] = slam.odometry_scale.summary()
+    return out
 
 
 def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
@@ -497,6 +518,6 @@ def run(
     return SlamResult(
         stamps_s=np.asarray(log.stamps_s, dtype=np.float64).copy(), logodds=grid_map.logodds, grid=grid_map.spec,
         timings=timings, snapshots=snapshots, config=cfg, graph=None if slam.graph is None else slam.graph.record(),
-        odom_time_offset_s=offset_s, rbpf=None if slam.rbpf is None else slam.rbpf.summary(),
+        odom_time_offset_s=offset_s, rbpf=None if slam.rbpf is None else _rbpf_summary(slam),
         **_collect(steps, pose),  # type: ignore[arg-type]
     )  # fmt: skip

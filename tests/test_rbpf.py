@@ -273,6 +273,10 @@ def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -
     pts = [[0.55, 0.05], [1.15, 0.05], [0.55, 0.15], [0.55, 0.35], [-0.55, 0.05]]
     assert maps.known([0.0, 0.0, 0.0], pts, 0).tolist() == [True, True, True, False, False]
     assert maps.known([0.0, 0.0, np.pi], pts, 0).tolist() == [False, False, False, False, True]  # turned round
+    # without the margin only the cells a beam reached: on the beam and the hit itself (skip_unknown's rule)
+    assert maps.known([0.0, 0.0, 0.0], [*pts, [1.05, 0.05]], 0, margin_cells=0).tolist() == [True, False, False, False, False, True]
+    with pytest.raises(ValueError, match="margin_cells"):
+        maps.probe([0.0, 0.0, 0.0], pts, 0, margin_cells=-1)
     known, field = maps.probe([0.0, 0.0, 0.0], pts, 0)  # one pass gives both, and the field in each point's cell
     assert known.tolist() == [True, True, True, False, False]
     assert field[1] == pytest.approx(-0.5 * (0.1 / 0.1) ** 2)  # one cell (0.1 m) from the hit, sigma 0.1 m

@@ -4,5 +4,6 @@
 * :mod:`.hitmiss` — the matcher's own map: hit counts, and hits against misses (people walking by);
 * :mod:`.gating` — when an update is due (every few scans, or after enough motion);
 * :mod:`.proposal` — the scan-matching proposal as a component of :class:`pfslam.slam.ParticleSlam`;
-* :mod:`.timeoffset` — the odometry's time offset against the scans.
+* :mod:`.timeoffset` — the odometry's time offset against the scans;
+* :mod:`.odomscale` — the odometry's distance scale, estimated online from the filter's path.
 """

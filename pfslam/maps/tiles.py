@@ -503,9 +503,9 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
 
 
 @numba.njit(cache=True)
-def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, field, x0, y0, inv, floor, shift, known, fld):  # pragma: no cover
-    # for each end point at (x, y, yaw) on map i: known[j], whether it falls within one cell (3 x 3) of a
-    # cell that a beam reached, and fld[j], the field in its own cell (nearest cell, no interpolation)
+def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, field, x0, y0, inv, floor, shift, margin, known, fld):  # pragma: no cover
+    # for each end point at (x, y, yaw) on map i: known[j], whether it falls within `margin` cells
+    # ((2 margin + 1)^2) of a cell that a beam reached, and fld[j], the field in its own cell (nearest cell)
     mask = (1 << shift) - 1
     rows = tables.shape[1] << shift
     cols = tables.shape[2] << shift
@@ -516,8 +516,8 @@ def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, field, x0, y0, inv
         ri = int(math.floor((y + (s * bx[j] + c * by[j]) - y0) * inv))
         fld[j] = _cell(tables, i, field, ri, ci, shift, mask, rows, cols, floor)
         found = False
-        for r in range(ri - 1, ri + 2):
-            for cc in range(ci - 1, ci + 2):
+        for r in range(ri - margin, ri + margin + 1):
+            for cc in range(ci - margin, ci + margin + 1):
                 if found or r < 0 or cc < 0 or r >= rows or cc >= cols:
                     continue
                 t = tables[i, r >> shift, cc >> shift]
@@ -886,7 +886,7 @@ class TiledMaps:
                          1.0 / self.resolution_m, self.floor, self.shift, out)
         return out
 
-    def probe(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> tuple[NDArray[np.bool_], F64]:
+    def probe(self, pose: ArrayLike, points_body_m: ArrayLike, i: int, margin_cells: int = 1) -> tuple[NDArray[np.bool_], F64]:
         """What map ``i`` knows where each end point falls at ``pose``, in one pass.
 
         Parameters
@@ -894,11 +894,14 @@ class TiledMaps:
         pose : (3,) array_like of float
         points_body_m : (H, 2) array_like of float
         i : int
+        margin_cells : int
+            How near a reached cell a point must fall to be known: 1 (default) within one cell (3 × 3),
+            0 in a reached cell itself.
 
         Returns
         -------
         known : (H,) ndarray of bool
-            Whether the point falls within one cell (3 × 3) of a cell that was hit or crossed by a beam; the
+            Whether the point falls within ``margin_cells`` of a cell that was hit or crossed by a beam; the
             rest lie where the map knows nothing (it counts misses only where the writes trace them).
         field : (H,) ndarray of float64
             The field ``−½ (min(d, d_max) / σ)²`` in the point's cell (nearest cell); the floor where the
@@ -907,16 +910,19 @@ class TiledMaps:
         p = np.asarray(pose, dtype=np.float64).reshape(3)
         if not 0 <= i < self.n:
             raise ValueError(f"TiledMaps.probe: map {i} not in [0, {self.n})")
+        if not (isinstance(margin_cells, (int, np.integer)) and margin_cells >= 0):
+            raise ValueError(f"TiledMaps.probe: margin_cells must be a non-negative integer, got {margin_cells!r}")
         bx, by = self._points(points_body_m)
         known = np.zeros(len(bx), dtype=np.bool_)
         fld = np.empty(len(bx), dtype=np.float64)
         _probe_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
-                      self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, known, fld)
+                      self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, int(margin_cells),
+                      known, fld)
         return known, fld
 
-    def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int) -> NDArray[np.bool_]:
+    def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int, margin_cells: int = 1) -> NDArray[np.bool_]:
         """``(H,)`` bool: the ``known`` half of :meth:`probe`."""
-        return self.probe(pose, points_body_m, i)[0]
+        return self.probe(pose, points_body_m, i, margin_cells)[0]
 
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
               n_halvings: int = 4, max_iters: int = 40, prior: ArrayLike | None = None,
