@@ -142,6 +142,15 @@ RBPF = SlamConfig(
 # 1.19), data_1 0.038 / 0.084 / 0.100 (0.53 / 0.34 / 0.65), data_2 0.031 / 0.024 / 0.032, data_3 0.065 /
 # 0.026 / 0.034 (2.82 / 0.037 / 0.036), data_4 0.471 / 0.295 / 0.054 (0.250 / 0.338 / 1.47; target 0.15,
 # F1 0.85): 9 of issue 10's 15 cells met, against 5. Experimental, not a default.
+# Then data_4 lost 0.3 m along its 36 m east corridor, where nothing but the odometry fixes the distance
+# and the odometry reads 2.5 % short, and the lag turned into a 0.8° heading error where the corridor met
+# one mapped before. The odometry's distances are now corrected by a scale estimated from the best path
+# (odometry_scale.enabled; pfslam.frontend.odomscale), and skip_unknown leaves out the end points whose
+# own cell no beam reached (the 3 x 3 margin let the wall cell past the last hit pull every update back,
+# so the scale alone fell to 0.99 and data_4 ended 1.45 m off). Seeds 0-2, ATE (m): data_4 0.063 / 0.174 /
+# 0.077, data_0 0.054 / 0.065 / 0.046, data_1 0.043 / 0.087 / 0.044, data_2 0.031 / 0.025 / 0.044, data_3
+# 0.043 / 0.025 / 0.027: mean of the 15 cells 0.097 -> 0.057, worst 0.471 -> 0.174, 9 cells met (data_0
+# seed 0 went 0.033 -> 0.054). sweeps/results/rbpf_thor/README.md, with the scale's constants at x0.5 / x2.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True,
                         "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True})
