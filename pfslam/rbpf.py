@@ -122,8 +122,8 @@ class SensorModelConfig:
         counted as known (the ground beams had cleared the floor beside it), read the distance back to that
         hit and pulled the pose back: data_4, simulator seed 0, with the odometry's scale estimated
         (:mod:`pfslam.frontend.odomscale`), the scale fell from 1.025 to 0.99 along the east and north
-        corridors, where the matcher alone decides it, and the run ended 1.45 m off; with the own cell,
-        1.017–1.030 all the way and 0.063 m.
+        corridors, where the matcher alone decides it, and the run ended 1.45 m off (a scratch patch, one
+        seed); with the own cell, 1.016–1.030 all the way and 0.063 m (``sweeps/results/rbpf_thor/``).
     weigh_unfit : bool
         Weigh the particles on a scan that fits no pose of the window (under
         :attr:`RbpfConfig.min_fit_ratio` at its best pose) and is taken all the same (not stale by
