@@ -4,6 +4,13 @@
 whole MIT CSAIL log: every pose after every scan and the final log-odds map must equal, bit for bit,
 what the code gave when the references were written (``python tests/test_bit_identity.py`` rewrites
 them: only on purpose, then review and commit them).
+
+Bit for bit holds on a CPU like the one that wrote them. On another, NumPy's SIMD kernels (chosen for the
+host CPU at run time) and numba's machine code (compiled for it) can round the last bit of a sum
+differently: on an AMD EPYC host (2026-12-22) the references' own code gave ``data_0``/``best`` poses up to
+1.8e-15 m off and MIT CSAIL/``benchmark`` up to 1.1e-12 m, every map cell the same. So the grid and the
+log-odds map must be equal bit for bit everywhere, and the poses bit for bit or within
+:data:`POSE_ATOL` (a change of the filter's arithmetic moves them by far more, and its maps with them).
 """
 
 from __future__ import annotations
@@ -22,6 +29,8 @@ CASES = {
     "mit-csail-benchmark": ("mit-csail", "benchmark"),
 }
 DATA_0_SCANS = 2000
+#: How far a pose may differ on a CPU other than the references' (metres, radians): rounding, not a change.
+POSE_ATOL = 1e-9
 
 
 def _log(name: str, data_root: Path | None = None):  # type: ignore[no-untyped-def]
@@ -64,6 +73,8 @@ def test_outputs_are_bit_identical_to_the_references(case: str, request: pytest.
         assert got[key].dtype == want[key].dtype, key
         assert got[key].shape == want[key].shape, key
         same = np.array_equal(got[key], want[key], equal_nan=True)
+        if key == "pose" and not same:  # another CPU's rounding (module docstring)
+            same = bool(np.allclose(got[key], want[key], rtol=0.0, atol=POSE_ATOL, equal_nan=True))
         assert same, f"{case}: {key} differs from the reference (max |diff| {np.nanmax(np.abs(got[key] - want[key]))})"
 
 

@@ -89,7 +89,7 @@ class OdometryScale:
     >>> for k in range(60):
     ...     est.observe(np.array([0.2, 0.0, 0.0]))
     ...     path.append(path[-1] + [0.21, 0.0, 0.0])
-    ...     est.refit(np.array(path))
+    ...     _ = est.refit(np.array(path))
     >>> round(est.scale, 3), est.correct([0.2, 0.0, 0.1]).round(3).tolist()
     (1.05, [0.21, 0.0, 0.1])
     """
