@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..checks import at_least_one, positive
 from ..geometry import se2_relative
 
 F64 = NDArray[np.float64]
@@ -62,12 +63,8 @@ class OdometryScaleConfig:
     bounds: tuple[float, float] = (0.8, 1.25)
 
     def __post_init__(self) -> None:
-        if not self.window_m > 0:
-            raise ValueError(f"OdometryScaleConfig.window_m must be positive, got {self.window_m}")
-        if not self.max_correction_m > 0:
-            raise ValueError(f"OdometryScaleConfig.max_correction_m must be positive, got {self.max_correction_m}")
-        if not (isinstance(self.every_updates, int) and self.every_updates >= 1):
-            raise ValueError(f"OdometryScaleConfig.every_updates must be a positive integer, got {self.every_updates!r}")
+        positive(self, "window_m", "max_correction_m")
+        at_least_one(self, "every_updates")
         lo, hi = (float(b) for b in self.bounds)
         if not 0 < lo <= 1 <= hi:
             raise ValueError(f"OdometryScaleConfig.bounds must satisfy 0 < low <= 1 <= high, got {self.bounds!r}")
