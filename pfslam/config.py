@@ -733,8 +733,6 @@ class SlamConfig:
                 raise ValueError("SlamConfig: pose_graph.enabled does not support proposal.matcher.field.cleared_logodds or min_hit_ratio")
         if self.rbpf.enabled:
             self._check_rbpf()
-        elif self.odometry_scale.enabled:
-            raise ValueError("SlamConfig: odometry_scale.enabled needs rbpf.enabled (the scale is estimated from the RBPF's best path)")
 
     def _check_rbpf(self) -> None:
         """The rules of ``rbpf.enabled``: what the per-particle filter reads from the other sections."""

@@ -211,6 +211,7 @@ def run_metrics(
         "timings": {k: float(v) for k, v in result.timings.items()},
         "config": result.config.to_dict(),  # the whole configuration the run was made with
         **({} if getattr(result, "rbpf", None) is None else {"rbpf": _plain(result.rbpf)}),
+        **({} if getattr(result, "odometry_scale", None) is None else {"odometry_scale": _plain(result.odometry_scale)}),
         "log_info": _plain(dict(log.info)),  # what the reader repaired or skipped, with counts
     }
 

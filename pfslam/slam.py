@@ -143,7 +143,8 @@ class ParticleSlam:
         self.graph = GraphMapper(c.pose_graph, c.map.resolution_m) if c.pose_graph.enabled else None
         self.rbpf = Rbpf(rbpf_config(c), self.rng) if c.rbpf.enabled else None
         self.odometry_scale = OdometryScale(c.odometry_scale) if c.odometry_scale.enabled else None
-        self._raw_since_update = np.zeros(3)  # the raw odometry since the RBPF's last update (odometry_scale)
+        self._raw_since_update = np.zeros(3)  # the raw odometry since the last update (odometry_scale)
+        self._scale_path = _PathBuffer()  # the shared-map filter's pose at its start and at every update (odometry_scale)
         self.poses = np.zeros((c.particles, 3))
         self.log_w = np.full(c.particles, -math.log(c.particles))
         self.timings: dict[str, float] = dict(predict_s=0.0, update_s=0.0, map_s=0.0, resample_s=0.0, scan_s=0.0)
@@ -222,12 +223,17 @@ class ParticleSlam:
             self.proposal.start(self.grid_map, sp.origin_xy_m, sp.vertices_xy_m, sp.hits_xy_m)
         if self.graph is not None:
             self.graph.add_node(0, np.zeros(3), sp)
+        if self.odometry_scale is not None:
+            self._scale_path.append(self.pose())
         return Step(0, self.pose(), node=0 if self.graph is not None else -1,
                     node_offset=None if self.graph is None else np.zeros(3))  # fmt: skip
 
     def _predict(self, k: int, odom: F64) -> bool:
         assert self._odom is not None
         inc = self.motion.increment(self._odom, odom)
+        if self.odometry_scale is not None:  # the translation scaled (body or odometry frame: a scale either way)
+            self._raw_since_update = se2_compose(self._raw_since_update, se2_relative(self._odom, odom))
+            inc = self.odometry_scale.correct(inc)
         inc_body = inc if self.config.motion.model == "se2" else None
         if self.graph is not None:
             inc_body = se2_relative(self._odom, odom) if inc_body is None else inc_body
@@ -258,10 +264,23 @@ class ParticleSlam:
         if self.graph is not None:
             with self._timed("loop_s"):
                 est = self._close_loops(k, est, sp)
+        if self.odometry_scale is not None:
+            self._observe_scale(est)
         with self._timed("resample_s"):
             w_max = float(weights_from_log(self.log_w)[best])
             self.poses, self.log_w, neff, resampled = self.resampler.resample(self.poses, self.log_w, best, self.rng)
         return dict(updated=True, update_pose=est, neff=neff, max_weight=w_max, score_max=score, resampled=resampled)
+
+    def _observe_scale(self, est: F64) -> None:
+        """An update of the shared-map filter for the odometry scale: the raw odometry since the last one,
+        the estimate now, and a new scale from the estimates' path when due."""
+        scale = self.odometry_scale
+        assert scale is not None
+        scale.observe(self._raw_since_update)
+        self._raw_since_update = np.zeros(3)
+        self._scale_path.append(est)
+        if scale.due():
+            scale.refit(self._scale_path.view())
 
     def _write(self, est: F64, sp: ScanPoints) -> None:
         """The scan into the map at the estimate (with a pose graph only grown here: built at the end)."""
@@ -371,6 +390,9 @@ class SlamResult:
     rbpf : dict or None
         With ``rbpf.enabled``: :meth:`pfslam.rbpf.Rbpf.summary` at the end (``N_eff``, resampling,
         tiles, seconds per phase); else ``None``.
+    odometry_scale : dict or None
+        With ``odometry_scale.enabled``: :meth:`pfslam.frontend.odomscale.OdometryScale.summary` (the
+        final scale, its range, the number of estimates); else ``None``.
     """
 
     pose: F64
@@ -390,6 +412,7 @@ class SlamResult:
     graph: GraphRecord | None = None
     odom_time_offset_s: float = 0.0
     rbpf: dict[str, Any] | None = None
+    odometry_scale: dict[str, Any] | None = None
 
     @property
     def occupied(self) -> NDArray[np.bool_]:
@@ -402,13 +425,21 @@ class SlamResult:
         return len(self.pose) / max(self.timings["wall_s"], 1e-12)
 
 
-def _rbpf_summary(slam: ParticleSlam) -> dict[str, Any]:
-    """The RBPF's :meth:`~pfslam.rbpf.Rbpf.summary`, with the odometry scale's when it was estimated."""
-    assert slam.rbpf is not None
-    out = slam.rbpf.summary()
-    if slam.odometry_scale is not None:
-        out["odometry_scale"] = slam.odometry_scale.summary()
-    return out
+class _PathBuffer:
+    """A growing ``(n, 3)`` array of poses (amortised O(1) appends; :meth:`view` without a copy)."""
+
+    def __init__(self) -> None:
+        self._a = np.zeros((256, 3))
+        self._n = 0
+
+    def append(self, pose: ArrayLike) -> None:
+        if self._n == len(self._a):
+            self._a = np.concatenate([self._a, np.zeros_like(self._a)])
+        self._a[self._n] = pose
+        self._n += 1
+
+    def view(self) -> F64:
+        return self._a[: self._n]
 
 
 def rbpf_config(cfg: SlamConfig) -> RbpfConfig:
@@ -518,6 +549,7 @@ def run(
     return SlamResult(
         stamps_s=np.asarray(log.stamps_s, dtype=np.float64).copy(), logodds=grid_map.logodds, grid=grid_map.spec,
         timings=timings, snapshots=snapshots, config=cfg, graph=None if slam.graph is None else slam.graph.record(),
-        odom_time_offset_s=offset_s, rbpf=None if slam.rbpf is None else _rbpf_summary(slam),
+        odom_time_offset_s=offset_s, rbpf=None if slam.rbpf is None else slam.rbpf.summary(),
+        odometry_scale=None if slam.odometry_scale is None else slam.odometry_scale.summary(),
         **_collect(steps, pose),  # type: ignore[arg-type]
     )  # fmt: skip

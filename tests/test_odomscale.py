@@ -52,9 +52,17 @@ def test_the_scale_stays_within_its_bounds_and_refit_checks_the_path() -> None:
             OdometryScaleConfig(**bad)  # type: ignore[arg-type]
 
 
-def test_the_scale_needs_the_rbpf() -> None:
-    with pytest.raises(ValueError, match="odometry_scale.enabled needs rbpf.enabled"):
-        PROFILES["best"].with_({"odometry_scale.enabled": True})
+def test_a_shared_map_run_learns_a_short_odometry_from_its_estimates() -> None:
+    from pfslam.sim.room import synthetic_log
+
+    # the same room for the one-map filter: the path is the estimate at every update
+    log, _ = synthetic_log(scans=1400, beams=361, odom_scale=1.05, odom_yaw_bias_rad_per_s=0.0)
+    cfg = PROFILES["benchmark"].with_({"odometry_scale.enabled": True, "odometry_scale.window_m": 6.0,
+                                       "time_offset.offset_s": None})
+    res = run(log, cfg)
+    s = res.odometry_scale
+    assert s is not None and s["estimates"] > 0 and s["scale"] == pytest.approx(1 / 1.05, abs=0.01)
+    assert run(log, cfg.with_({"odometry_scale.enabled": False})).odometry_scale is None
 
 
 def test_an_rbpf_run_learns_a_short_odometry_and_says_so() -> None:
@@ -65,10 +73,9 @@ def test_an_rbpf_run_learns_a_short_odometry_and_says_so() -> None:
     cfg = PROFILES["rbpf"].with_({"odometry_scale.enabled": True, "odometry_scale.window_m": 6.0,
                                   "time_offset.offset_s": None}, particles=5)
     res = run(log, cfg)
-    s = res.rbpf["odometry_scale"]
-    assert s["estimates"] > 0 and s["scale"] == pytest.approx(1 / 1.05, abs=0.01)
-    off = run(log, cfg.with_({"odometry_scale.enabled": False}))
-    assert "odometry_scale" not in off.rbpf
+    s = res.odometry_scale
+    assert s is not None and s["estimates"] > 0 and s["scale"] == pytest.approx(1 / 1.05, abs=0.01)
+    assert run(log, cfg.with_({"odometry_scale.enabled": False})).odometry_scale is None
 
 
 def test_the_filter_moves_by_the_corrected_odometry_between_updates() -> None:

@@ -20,8 +20,9 @@ odometry between them). Where the scans fix the position, ``Δp_k`` is the true 
 is the corrected odometry ``s_k u_k``, which adds nothing new: the estimate is a fixed point at the true scale
 and moves towards it as fast as the scans constrain the distance. Steps whose correction
 ``|Δp_k · û_k − s_k |u_k||`` exceeds ``max_correction_m`` are left out: those are re-localisations and loop
-closures (the window's jumps), not the odometry's scale. ``s`` stays 1 until ``window_m`` has been
-travelled and is kept within ``bounds``.
+closures (the window's jumps), not the odometry's scale. ``s`` stays 1 until ``min_window_m`` (default
+``window_m``) has been travelled, is estimated over all the travel so far until ``window_m`` has, and is
+kept within ``bounds``.
 """
 
 from __future__ import annotations
@@ -45,9 +46,12 @@ class OdometryScaleConfig:
     Attributes
     ----------
     enabled : bool
-        Correct the odometry's distances by the estimated scale (RBPF runs only).
+        Correct the odometry's distances by the estimated scale. The path is the RBPF's best particle's
+        line of ancestors or, with one shared map, the estimate at every update.
     window_m : float
         Travel (odometry metres) over which the path and the odometry are compared.
+    min_window_m : float or None
+        The first estimate once this much has been travelled (over all of it); ``None``: ``window_m``.
     max_correction_m : float
         Steps whose correction along the motion exceeds this are left out (re-localisations).
     every_updates : int
@@ -58,12 +62,15 @@ class OdometryScaleConfig:
 
     enabled: bool = False
     window_m: float = 20.0
+    min_window_m: float | None = None
     max_correction_m: float = 0.1
     every_updates: int = 10
     bounds: tuple[float, float] = (0.8, 1.25)
 
     def __post_init__(self) -> None:
         positive(self, "window_m", "max_correction_m")
+        if self.min_window_m is not None and not 0 < self.min_window_m <= self.window_m:
+            raise ValueError(f"OdometryScaleConfig.min_window_m must be in (0, window_m], got {self.min_window_m!r}")
         at_least_one(self, "every_updates")
         lo, hi = (float(b) for b in self.bounds)
         if not 0 < lo <= 1 <= hi:
@@ -142,7 +149,7 @@ class OdometryScale:
             dist_sum += d
             if dist_sum >= c.window_m:
                 break
-        if dist_sum < c.window_m:
+        if dist_sum < (c.window_m if c.min_window_m is None else c.min_window_m):
             return False
         lo, hi = c.bounds
         self.scale = min(float(hi), max(float(lo), along_sum / dist_sum))
