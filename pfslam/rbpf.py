@@ -146,6 +146,13 @@ class SensorModelConfig:
         Intel (0.576 and 0.713 m, where the profile holds), and the window ×0.5 on FR079 at seeds 1 and 2
         (0.411 and 0.386 m, as the profile's). Keeping more hypotheses alive through scans that fit nowhere
         kept wrong ones as often as right ones. So ``True``, GMapping's.
+    miss_margin_sigmas : float
+        A beam counts no miss in the cells within this many ``sigma_m`` of its end cell (rounded up to
+        whole cells, Chebyshev): the wall is there to within the noise, so the beam does not say those
+        cells are free. A beam that meets a wall at a shallow angle runs along the wall's row of cells
+        before its end cell; the cells it crosses there count as free, and with the hits of a far wall
+        sparse (0.25° between beams is 9 cm along a wall 5 m away at 15°), a later, nearer scan's end
+        points falling between them read the distance to the next hit.
     """
 
     sigma_m: float = 0.05
@@ -155,10 +162,11 @@ class SensorModelConfig:
     match_spacing_m: float = 0.0
     skip_unknown: bool = False
     weigh_unfit: bool = True
+    miss_margin_sigmas: float = 1.0
 
     def __post_init__(self) -> None:
         positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
-        non_negative(self, "match_spacing_m")
+        non_negative(self, "match_spacing_m", "miss_margin_sigmas")
 
 
 @dataclass(frozen=True)
@@ -594,7 +602,7 @@ class Rbpf:
         self.maps = TiledMaps(n, config.resolution_m, config.tile_cells, s.sigma_m, s.max_dist_m,
                               half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m,
                               min_hit_ratio=config.min_hit_ratio,
-                              miss_margin_cells=int(math.ceil(s.sigma_m / config.resolution_m - 1e-9)),
+                              miss_margin_cells=int(math.ceil(s.miss_margin_sigmas * s.sigma_m / config.resolution_m - 1e-9)),
                               per_scan=config.count_per_scan)
         self.poses: F64 = np.zeros((n, 3))  # at the last update
         self.log_w: F64 = np.full(n, -math.log(n))

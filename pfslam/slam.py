@@ -6,12 +6,14 @@ Algorithm 1 built from components.
     particles at [0, 0, 0], equal weights; map from the first scan
     for each later scan k:                                   ParticleSlam.update(ranges_m, odom_pose, joints_rad)
         predict with the odometry increment of scan k        MotionModel (pfslam.motion)
+            (its distance scaled, when estimated)            OdometryScale (pfslam.frontend.odomscale)
         if an update is due:                                 UpdateGate (pfslam.frontend.gating)
             classify the beams                               ScanClassifier (pfslam.scans)
             weigh the particles against the map              CorrelationWeights (pfslam.likelihood)
                 (or move them first: the improved proposal)  ScanMatchProposal (pfslam.frontend.proposal)
             estimate; write the scan into the map there      estimate (pfslam.estimate), LogOddsMap (pfslam.mapping)
             (close loops, with a pose graph)                 GraphMapper (pfslam.backend.graphmap)
+            (a new odometry scale from the estimates' path)  OdometryScale
             resample if N_eff < threshold · N                Resampler (pfslam.resample)
 
 Each component is built from its own section of :class:`pfslam.config.SlamConfig`.

@@ -31,6 +31,17 @@ def test_the_scale_is_the_path_over_the_odometry_once_the_window_is_travelled_an
     assert est.summary() == dict(scale=pytest.approx(0.95), min=pytest.approx(0.95), max=pytest.approx(0.95), estimates=3)
 
 
+def test_with_min_window_the_first_estimate_comes_early_over_all_the_travel_so_far() -> None:
+    est = OdometryScale(OdometryScaleConfig(window_m=4.0, min_window_m=1.0, every_updates=5))
+    fitted = _walk(est, [(0.2, 0.19)] * 10 + [(0.2, 0.21)] * 20)
+    assert fitted[4] and est.history[0] == (5, pytest.approx(0.95))  # 1 m travelled: an estimate over it
+    assert est.history[1] == (10, pytest.approx(0.95))  # 2 m: over both metres
+    assert est.history[2] == (15, pytest.approx((10 * 0.19 + 5 * 0.21) / 3.0))  # the window not yet full
+    assert est.scale == pytest.approx(1.05)  # full: the last 4 m only
+    with pytest.raises(ValueError, match="min_window_m"):
+        OdometryScaleConfig(window_m=4.0, min_window_m=5.0)
+
+
 def test_a_relocalisation_is_not_taken_for_the_odometrys_scale() -> None:
     # 1 m of steps with the true scale 1.0, one jump of 0.5 m (a loop closure), then more steps
     est = OdometryScale(OdometryScaleConfig(window_m=2.0, every_updates=1, max_correction_m=0.1))
@@ -78,12 +89,14 @@ def test_an_rbpf_run_learns_a_short_odometry_and_says_so() -> None:
     assert run(log, cfg.with_({"odometry_scale.enabled": False})).odometry_scale is None
 
 
-def test_the_filter_moves_by_the_corrected_odometry_between_updates() -> None:
+@pytest.mark.parametrize("profile", ["rbpf", "scanmatch"])
+def test_the_filter_moves_by_the_corrected_odometry_between_updates(profile: str) -> None:
     from pfslam.sim.room import synthetic_log
     from pfslam.slam import ParticleSlam
 
     log, _ = synthetic_log(scans=3, beams=361)
-    slam = ParticleSlam.for_log(log, PROFILES["rbpf"].with_({"odometry_scale.enabled": True}, particles=2))
+    cfg = PROFILES[profile].with_({"odometry_scale.enabled": True}, particles=2 if profile == "rbpf" else 1)
+    slam = ParticleSlam.for_log(log, cfg)
     assert slam.odometry_scale is not None
     slam.odometry_scale.scale = 0.5
     slam.update(log.ranges_m[0], [0.0, 0.0, 0.0])

@@ -23,6 +23,12 @@ and moves towards it as fast as the scans constrain the distance. Steps whose co
 closures (the window's jumps), not the odometry's scale. ``s`` stays 1 until ``min_window_m`` (default
 ``window_m``) has been travelled, is estimated over all the travel so far until ``window_m`` has, and is
 kept within ``bounds``.
+
+The one-map filters (``best``, ``benchmark``) can use it too: their path is the estimate at every update.
+No profile of theirs does. On ``best`` (2,000 particles, simulator seed 0, ``pfslam run --config`` with
+``odometry_scale.enabled``, 2026-12-22) the scale came out right (data_0 0.9798, true 0.9801; data_4 1.0247,
+true 1.0254) but the runs did not gain: data_0 0.033 → 0.233 m ATE (a 0.3 m jump at 125-135 s, in the
+corridor, with the scale already right) and data_4 0.83 → 0.69 m, still lost.
 """
 
 from __future__ import annotations
