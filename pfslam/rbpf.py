@@ -153,6 +153,10 @@ class SensorModelConfig:
         before its end cell; the cells it crosses there count as free, and with the hits of a far wall
         sparse (0.25° between beams is 9 cm along a wall 5 m away at 15°), a later, nearer scan's end
         points falling between them read the distance to the next hit.
+        **Measured and rejected** for ``rbpf-thor`` at 2 and 4
+        (``sweeps/results/rbpf_thor/rejected/``): the pull back along data_4's north corridor that it was
+        meant to remove stayed; 2 moved the cells within their noise (mean ATE of 15 cells 0.057 → 0.058 m),
+        and 4 broke data_4 at seed 2 (1.28 m).
     """
 
     sigma_m: float = 0.05

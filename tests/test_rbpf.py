@@ -348,3 +348,12 @@ def test_the_profile_closes_intel_through_its_stale_scans(freiburg_dir: Path) ->
     assert err["relations_used"] == 2984
     assert err["relations_trans_mean_m"] < 0.035  # measured 0.0287; GMapping here 0.057, LaMa 0.046
     assert res.filter is not None and 0 < len(res.filter.skipped) < 100
+
+
+def test_the_miss_margin_is_a_multiple_of_sigma_in_whole_cells() -> None:
+    def cells(k: float, sigma: float) -> int:
+        return Rbpf(RbpfConfig(particles=1, resolution_m=0.05, trace_misses=True,
+                               sensor=SensorModelConfig(sigma_m=sigma, miss_margin_sigmas=k)), np.random.default_rng(0)).maps.miss_margin_cells
+    assert (cells(1.0, 0.05), cells(2.0, 0.05), cells(0.5, 0.05), cells(0.0, 0.05), cells(2.0, 0.06)) == (1, 2, 1, 0, 3)
+    with pytest.raises(ValueError):
+        SensorModelConfig(miss_margin_sigmas=-1.0)
