@@ -140,7 +140,9 @@ def write_report(
     ``duration_s`` (of the log), ``realtime_factor`` (log duration / wall time), ``scans_per_s``,
     ``updates``, ``resampled``, ``skipped_updates``, ``timings``, ``log_info`` (the reader's repairs and
     skips); with the RBPF ``rbpf`` (:meth:`pfslam.rbpf.Rbpf.summary`: ``N_eff`` statistics, resamples,
-    tile statistics with the memory per particle, tiles shared and copied, and seconds per phase); with ground truth ``ate_rmse_m``,
+    tile statistics with the memory per particle, tiles shared and copied, and seconds per phase); with
+    ``odometry_scale.enabled`` ``odometry_scale`` (:meth:`pfslam.frontend.odomscale.OdometryScale.summary`);
+    with ground truth ``ate_rmse_m``,
     ``ate_rmse_aligned_m``, ``final_pose_error_m``, ``final_yaw_error_deg``, ``map_precision``,
     ``map_recall``, ``map_f1``, ``rpe_<d>m_trans_rmse_m`` / ``rpe_<d>m_rot_rmse_deg`` and the
     dead-reckoning ``dr_ate_rmse_m``, ``dr_ate_rmse_aligned_m``, ``dr_final_pose_error_m``; with
