@@ -20,6 +20,11 @@ A world file describes a building in a world frame (metres, x east, y north) wit
 Every wall is a vertical rectangle standing on the floor (``z ∈ [0, height_m]``) above its segment; the
 segments have no thickness. :func:`load_world` expands a file into segment arrays, :meth:`World.in_frame`
 moves a world into another frame (the map frame), :func:`rasterise` gives the true occupancy grid.
+
+Obstacles are their outlines' vertical faces, with no top: a tilted beam that comes down over a box lower
+than the lidar passes through where its top would be and hits the inside of its far face (data_4's box
+against the north wall, 1.2 m tall: 18–19 end points per scan inside its footprint at 1.15–1.2 m, scans
+16783–16850). A real box would be hit on its top, at a distance that depends on the head's pitch.
 """
 
 from __future__ import annotations
