@@ -29,6 +29,13 @@ No profile of theirs does. On ``best`` (2,000 particles, simulator seed 0, ``pfs
 ``odometry_scale.enabled``, 2026-12-22) the scale came out right (data_0 0.9798, true 0.9801; data_4 1.0247,
 true 1.0254) but the runs did not gain: data_0 0.033 → 0.233 m ATE (a 0.3 m jump at 125-135 s, in the
 corridor, with the scale already right) and data_4 0.83 → 0.69 m, still lost.
+
+On the planar logs with the ``rbpf`` profile it is unsafe (seed 0 only, a hint: ``pfslam run --log
+FILE.orig.bag --relations FILE.relations --config`` with ``base = "rbpf"`` and ``odometry_scale.enabled``,
+2026-12-22): FR079 0.0374 → 0.0369 m and MIT CSAIL 0.0320 → 0.0332 m, but on Intel the scale ran down to
+0.88 and the run broke (0.0288 → 0.649 m). ``rbpf`` does not leave out the end points where the map knows
+nothing (``skip_unknown``), so its path lags a little wherever a scan reaches past the map, and the
+estimate then takes that lag for the odometry's scale and feeds it back.
 """
 
 from __future__ import annotations
