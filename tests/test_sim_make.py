@@ -107,6 +107,24 @@ def test_cache_hit_skips_and_force_remakes(tmp_path: Path, capsys: pytest.Captur
     assert "cached" not in capsys.readouterr().out
 
 
+def test_obstacle_tops_are_an_option_of_their_own_cache_key_and_end_beams_earlier(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(DATA_ENV, raising=False)  # the synthetic head motion: the same scans on every machine
+    plain = simulate("data_3", tmp_path / "plain", seed=0, max_scans=400, overview=False, rgbd=False)
+    tops = simulate("data_3", tmp_path / "tops", seed=0, max_scans=400, overview=False, rgbd=False,
+                    obstacle_tops=True)
+    mp, mt = (json.loads((d / "manifest.json").read_text()) for d in (plain, tops))
+    assert mp["lidar_obstacle_tops"] is False and mt["lidar_obstacle_tops"] is True
+    assert mt["cache_key"] == mp["cache_key"] + "-tops"
+    rp, rt = (scipy.io.loadmat(d / "train_lidar3.mat", squeeze_me=True)["lidar"] for d in (plain, tops))
+    a = np.stack([rp[i]["scan"][()] for i in range(len(rp))])
+    b = np.stack([rt[i]["scan"][()] for i in range(len(rt))])
+    changed = a != b
+    assert changed.any(axis=1).sum() > 20  # scans 328 on look down at a box lower than the lidar
+    assert np.all(b[changed] < a[changed] + 0.1)  # ends earlier (up to the reading noise), never later
+    assert (plain / "truth.npz").read_bytes() != (tops / "truth.npz").read_bytes()  # the tops are observed
+
+
 def test_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc = cli_main(["simulate", "--dataset", "data_0", "--out", str(tmp_path), "--max-scans", "30", "--no-overview",
                    "--seed", "2"])

@@ -267,7 +267,7 @@ def build_scene(world: World, frame: ArrayLike, solid_resolution_m: float = 0.02
     pastel = 170.0 + 70.0 * rng.random((n_walls, 3))
     solid_rgb = 40.0 + 180.0 * rng.random((len(world_m.solids), 3))
     seg_rgb = np.concatenate([pastel, solid_rgb[seg_solid[n_walls:]]]) if len(world_m.solids) else pastel
-    heights = np.array([float(ob["height_m"]) for ob in world.source.get("obstacles", [])], dtype=np.float64)
+    heights = world.solid_heights_m
     lo, hi = world_m.bounds_m()
     spec = GridSpec.covering(solid_resolution_m, lo, hi, margin_m=1.0)
     sid = np.full(spec.shape, -1, dtype=np.int64)

@@ -2,7 +2,9 @@
 
 Each beam leaves the lidar origin along its direction in space (the scan plane tilts with the head), and
 ends at the first of: a wall (the vertical rectangle ``z ∈ [0, height_m]`` above a segment), the floor
-(``z = 0``), or the maximum range. :func:`cast_reference` is a small brute-force NumPy version for tests
+(``z = 0``), or the maximum range; with :class:`ObstacleTops` given, also an obstacle's top (the horizontal
+polygon of its outline at its height). Without them, as in the default data sets, a beam that comes down
+over an obstacle lower than the lidar passes through where its top would be (:mod:`pfslam.sim.world`). :func:`cast_reference` is a small brute-force NumPy version for tests
 and exact cases; :func:`cast_scans` is the fast kernel (numba, parallel over scans) that walks a uniform
 grid of segment buckets (:class:`SegmentGrid`) along each beam.
 
@@ -18,7 +20,9 @@ grid of segment buckets (:class:`SegmentGrid`) along each beam.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -26,9 +30,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..grid import GridSpec
 
+if TYPE_CHECKING:
+    from .world import World
+
 F64 = NDArray[np.float64]
 
-HIT_NONE, HIT_FLOOR = -2, -1  # hit codes besides a segment index
+HIT_TOP, HIT_NONE, HIT_FLOOR = -3, -2, -1  # hit codes besides a segment index
 
 
 def beam_directions(rotation: ArrayLike, angles_rad: ArrayLike) -> F64:
@@ -51,8 +58,101 @@ def beam_directions(rotation: ArrayLike, angles_rad: ArrayLike) -> F64:
     return np.einsum("...ij,bj->...bi", r, local)
 
 
+@dataclass(frozen=True, eq=False)
+class ObstacleTops:
+    """The horizontal tops of solid obstacles: each a convex polygon at the obstacle's height.
+
+    Attributes
+    ----------
+    xy_m : (T, V, 2) ndarray of float64
+        Vertices, counter-clockwise; a top with fewer than ``V`` vertices is padded with zeros.
+    n_vertices : (T,) ndarray of int64
+    heights_m : (T,) ndarray of float64
+    boxes_m : (T, 4) ndarray of float64
+        Bounding boxes ``[x_min, y_min, x_max, y_max]`` (the kernel's first, cheap test).
+    """
+
+    xy_m: F64
+    n_vertices: NDArray[np.int64]
+    heights_m: F64
+    boxes_m: F64
+
+    @classmethod
+    def build(cls, outlines_m: Sequence[ArrayLike], heights_m: ArrayLike) -> ObstacleTops:
+        """Tops of the obstacles with these closed outlines (``(M, 2)`` each, either orientation) and heights.
+
+        Raises
+        ------
+        ValueError
+            An outline that is not convex (the kernel tests the inside against each edge), has fewer
+            than 3 vertices, or a count of heights that differs from the count of outlines.
+        """
+        h = np.asarray(heights_m, dtype=np.float64).reshape(-1)
+        if len(h) != len(outlines_m):
+            raise ValueError(f"ObstacleTops: {len(outlines_m)} outlines but {len(h)} heights")
+        polys = [np.asarray(o, dtype=np.float64).reshape(-1, 2) for o in outlines_m]
+        v = max((len(p) for p in polys), default=3)
+        xy = np.zeros((len(h), v, 2))
+        n = np.zeros(len(h), dtype=np.int64)
+        boxes = np.zeros((len(h), 4))
+        for q, poly in enumerate(polys):
+            if len(poly) < 3:
+                raise ValueError(f"ObstacleTops: outline {q} has {len(poly)} vertices; a top needs 3 or more")
+            edges = np.roll(poly, -1, axis=0) - poly
+            turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+            if np.all(turns <= 0):
+                poly, turns = poly[::-1].copy(), -turns
+            if not np.all(turns >= 0):
+                raise ValueError(f"ObstacleTops: outline {q} is not convex")
+            xy[q, : len(poly)] = poly
+            n[q] = len(poly)
+            boxes[q] = [*poly.min(axis=0), *poly.max(axis=0)]
+        return cls(xy, n, h, boxes)
+
+    @classmethod
+    def of_world(cls, world: World) -> ObstacleTops:
+        """The tops of every obstacle of ``world`` (boxes and pillars are convex)."""
+        return cls.build(world.solids, world.solid_heights_m)
+
+    @classmethod
+    def none(cls) -> ObstacleTops:
+        """No tops: obstacles are their vertical faces only (the default data sets)."""
+        return cls.build([], [])
+
+
+@numba.njit(cache=True, inline="always")
+def _first_top(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, t_best: float,
+               xy: np.ndarray, n: np.ndarray, h: np.ndarray, boxes: np.ndarray) -> tuple[float, int]:
+    """The nearest top crossed downwards before ``t_best``: ``(t, index)``, ``(t_best, -1)`` for none."""
+    hit = -1
+    if dz >= 0.0:
+        return t_best, hit
+    for q in range(h.shape[0]):
+        if oz <= h[q]:
+            continue
+        t = (h[q] - oz) / dz
+        if t >= t_best:
+            continue
+        px = ox + t * dx
+        py = oy + t * dy
+        if px < boxes[q, 0] or px > boxes[q, 2] or py < boxes[q, 1] or py > boxes[q, 3]:
+            continue
+        inside = True
+        m = n[q]
+        for v in range(m):
+            w = v + 1 if v + 1 < m else 0
+            ax, ay = xy[q, v, 0], xy[q, v, 1]
+            if (xy[q, w, 0] - ax) * (py - ay) - (xy[q, w, 1] - ay) * (px - ax) < 0.0:
+                inside = False
+                break
+        if inside:
+            t_best = t
+            hit = q
+    return t_best, hit
+
+
 def cast_reference(origin_m: ArrayLike, directions: ArrayLike, segments_m: ArrayLike, heights_m: ArrayLike,
-                   range_max_m: float = 30.0) -> tuple[F64, NDArray[np.int64]]:
+                   range_max_m: float = 30.0, tops: ObstacleTops | None = None) -> tuple[F64, NDArray[np.int64]]:
     """Brute-force 3-D ray casting (the reference for :func:`cast_scans`).
 
     Parameters
@@ -66,13 +166,15 @@ def cast_reference(origin_m: ArrayLike, directions: ArrayLike, segments_m: Array
     heights_m : (S,) array_like of float
         Wall heights (walls stand on the floor).
     range_max_m : float
+    tops : ObstacleTops, optional
+        Obstacle tops a beam can end on (none by default).
 
     Returns
     -------
     ranges_m : (B,) ndarray of float64
         Distance to the first hit, ``inf`` when nothing is hit within ``range_max_m``.
     hit : (B,) ndarray of int64
-        Index of the wall hit, ``-1`` floor, ``-2`` nothing.
+        Index of the wall hit, ``-1`` floor, ``-2`` nothing, ``-3`` an obstacle's top.
 
     Examples
     --------
@@ -106,6 +208,22 @@ def cast_reference(origin_m: ArrayLike, directions: ArrayLike, segments_m: Array
     floor = t_floor < best
     best = np.where(floor, t_floor, best)
     hit = np.where(floor, HIT_FLOOR, hit)
+    if tops is not None and len(tops.heights_m):  # each top's plane, then inside its polygon (brute force)
+        down = np.where(d[:, 2:3] < 0, d[:, 2:3], -1.0)  # upward and level beams are masked out below
+        t_top = (tops.heights_m[None, :] - o[2]) / down  # (B, T)
+        px = o[0] + t_top * d[:, 0:1]
+        py = o[1] + t_top * d[:, 1:2]
+        inside = (d[:, 2:3] < 0) & (o[2] > tops.heights_m[None, :]) & (t_top > 0)
+        for q in range(len(tops.heights_m)):
+            poly = tops.xy_m[q, : tops.n_vertices[q]]
+            a, b = poly, np.roll(poly, -1, axis=0)
+            cross = ((b[None, :, 0] - a[None, :, 0]) * (py[:, q:q + 1] - a[None, :, 1])
+                     - (b[None, :, 1] - a[None, :, 1]) * (px[:, q:q + 1] - a[None, :, 0]))  # (B, V)
+            inside[:, q] &= np.all(cross >= 0, axis=1)
+        t_top = np.where(inside, t_top, np.inf).min(axis=1) if inside.size else np.full(len(d), np.inf)
+        top = t_top < best
+        best = np.where(top, t_top, best)
+        hit = np.where(top, HIT_TOP, hit)
     far = best > range_max_m
     return np.where(far, np.inf, best), np.where(far, HIT_NONE, hit)
 
@@ -241,6 +359,7 @@ def walk_ray(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float, t
 def _cast_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray,
                  seg: np.ndarray, hgt: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny: int,
                  start: np.ndarray, index: np.ndarray, range_max: float,
+                 top_xy: np.ndarray, top_n: np.ndarray, top_h: np.ndarray, top_box: np.ndarray,
                  ranges: np.ndarray, wall: np.ndarray) -> None:
     n_scans = origins.shape[0]
     n_beams = cos_a.shape[0]
@@ -259,6 +378,10 @@ def _cast_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, 
                     t_end = t_floor
             best, best_k = walk_ray(ox, oy, oz, dx, dy, dz, t_end, seg, hgt, x0, y0, cell, nx, ny,
                                     start, index)
+            if top_h.shape[0] > 0:
+                t_top, q = _first_top(ox, oy, oz, dx, dy, dz, min(best, t_end), top_xy, top_n, top_h, top_box)
+                if q >= 0:
+                    best, best_k = t_top, 0  # an obstacle's top counts as a wall hit (not the floor)
             if best_k >= 0 and best <= t_floor and best <= range_max:
                 ranges[i, b] = best
                 wall[i, b] = True
@@ -271,7 +394,7 @@ def _cast_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, 
 
 
 def cast_scans(T_world_lidar: ArrayLike, angles_rad: ArrayLike, grid: SegmentGrid,
-               range_max_m: float = 30.0) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+               range_max_m: float = 30.0, tops: ObstacleTops | None = None) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
     """Noise-free ranges of many scans (the fast kernel; same answers as :func:`cast_reference`).
 
     Parameters
@@ -281,13 +404,15 @@ def cast_scans(T_world_lidar: ArrayLike, angles_rad: ArrayLike, grid: SegmentGri
     angles_rad : (B,) array_like of float
     grid : SegmentGrid
     range_max_m : float
+    tops : ObstacleTops, optional
+        Obstacle tops a beam can end on; none by default (the obstacles are their vertical faces).
 
     Returns
     -------
     ranges_m : (K, B) ndarray of float32
-        Distance to the first wall or floor hit; ``inf`` when nothing lies within ``range_max_m``.
+        Distance to the first wall, top or floor hit; ``inf`` when nothing lies within ``range_max_m``.
     wall : (K, B) ndarray of bool
-        True where the beam ends on a wall (not the floor, not nothing).
+        True where the beam ends on a wall or an obstacle's top (not the floor, not nothing).
     """
     T = np.ascontiguousarray(T_world_lidar, dtype=np.float64).reshape(-1, 4, 4)
     a = np.asarray(angles_rad, dtype=np.float64)
@@ -300,8 +425,10 @@ def cast_scans(T_world_lidar: ArrayLike, angles_rad: ArrayLike, grid: SegmentGri
     inside_y = (origins[:, 1] >= grid.y0_m) & (origins[:, 1] < grid.y0_m + grid.ny * grid.cell_m)
     if not np.all(inside_x & inside_y):
         raise ValueError("cast_scans: a lidar origin lies outside the world's segment grid")
+    tops = ObstacleTops.none() if tops is None else tops
     _cast_kernel(origins, rot, np.cos(a), np.sin(a), grid.segments_m, grid.heights_m, grid.x0_m, grid.y0_m,
-                 grid.cell_m, grid.nx, grid.ny, grid.start, grid.index, float(range_max_m), ranges, wall)
+                 grid.cell_m, grid.nx, grid.ny, grid.start, grid.index, float(range_max_m),
+                 tops.xy_m, tops.n_vertices, tops.heights_m, tops.boxes_m, ranges, wall)
     return ranges, wall
 
 

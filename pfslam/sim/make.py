@@ -50,7 +50,7 @@ from ..grid import GridSpec
 from ..robot import ThorHead
 from .camera import KinectModel, T_body_depth, build_scene, camera_stamps, floor_cells, measure_depth, measure_rgb, render, true_floor_texture
 from .head import synthetic_head_motion
-from .lidar import LidarNoise, SegmentGrid, cast_scans, mark_wall_hits, measure
+from .lidar import LidarNoise, ObstacleTops, SegmentGrid, cast_scans, mark_wall_hits, measure
 from .odometry import DriftDraw, OdometryErrors, integrate_delta_pose, simulate_odometry
 from .truth import Truth
 from .walk import WalkConfig, plan_walk, walk_poses
@@ -283,7 +283,7 @@ def _files(dataset: str) -> dict[str, str]:
 
 def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir: str | Path | None = None,
              force: bool = False, duration_s: float | None = None, max_scans: int | None = None,
-             overview: bool = True, verbose: bool = False, rgbd: bool = True) -> Path:
+             overview: bool = True, verbose: bool = False, rgbd: bool = True, obstacle_tops: bool = False) -> Path:
     """Make (or find in the cache) the simulated data set ``dataset`` under ``out_dir``.
 
     Parameters
@@ -307,6 +307,10 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
         Print what happens.
     rgbd : bool
         Simulate the RGB-D camera too (data sets of :data:`RGBD_DATASETS` only).
+    obstacle_tops : bool
+        Let lidar beams end on the obstacles' tops (:class:`~pfslam.sim.lidar.ObstacleTops`), as the
+        camera's rays do; off by default, as in the data sets the report is made from
+        (:mod:`pfslam.sim.world`). Part of the cache key.
 
     Returns
     -------
@@ -323,7 +327,7 @@ def simulate(dataset: str, out_dir: str | Path, seed: int | None = 0, joint_dir:
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     with _exclusive(Path(out_dir) / f".{dataset}.lock"):
         return _simulate(dataset, out_dir, seed, joint_dir, force, duration_s, max_scans, overview, verbose,
-                         rgbd and dataset in RGBD_DATASETS)
+                         rgbd and dataset in RGBD_DATASETS, obstacle_tops)
 
 
 @contextmanager
@@ -341,7 +345,7 @@ def _exclusive(lock_path: Path) -> Iterator[None]:
 
 def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: str | Path | None, force: bool,
               duration_s: float | None, max_scans: int | None, overview: bool, verbose: bool,
-              rgbd: bool = False) -> Path:
+              rgbd: bool = False, obstacle_tops: bool = False) -> Path:
     clock = {"start": time.perf_counter()}
     timings: dict[str, float] = {}
 
@@ -354,7 +358,8 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
     names = _files(dataset)
     real = thor_joint_file(dataset, joint_dir)
     source_sha = _sha256(real) if real is not None else None
-    key = cache_key(dataset, seed, source_sha, duration_s, max_scans) + ("-rgbd" if rgbd else "")
+    key = cache_key(dataset, seed, source_sha, duration_s, max_scans) + ("-rgbd" if rgbd else "") + (
+        "-tops" if obstacle_tops else "")
     manifest_path = out / names["manifest"]
     if not force and manifest_path.exists():
         try:
@@ -393,7 +398,8 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
     head = ThorHead()
     T = body_to_lidar_poses(pose_m, joints, head)
     seg_grid = SegmentGrid.build(world_m.segments_m, world_m.heights_m)
-    ranges, wall = cast_scans(T, THOR_BEAM_ANGLES_RAD, seg_grid, range_max_m=THOR_RANGE_MAX_M)
+    tops = ObstacleTops.of_world(world_m) if obstacle_tops else None
+    ranges, wall = cast_scans(T, THOR_BEAM_ANGLES_RAD, seg_grid, range_max_m=THOR_RANGE_MAX_M, tops=tops)
     lap("ray_casting_s")
     spec, occupied = rasterise(world_m, GRID_RESOLUTION_M)
     hits = mark_wall_hits(T, THOR_BEAM_ANGLES_RAD, ranges, wall, spec)
@@ -460,6 +466,7 @@ def _simulate(dataset: str, out_dir: str | Path, seed: int | None, joint_dir: st
         },
         "wall_hits_outside_occupied": int(np.sum(hits & ~occupied)),
         "rgbd": rgbd_doc,
+        "lidar_obstacle_tops": bool(obstacle_tops),
         "timings_s": timings,
         "total_s": round(sum(timings.values()), 3),
     }
@@ -496,11 +503,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-overview", action="store_true", help="do not draw overview.png")
     parser.add_argument("--no-rgbd", action="store_true",
                         help=f"do not simulate the RGB-D camera (made for {', '.join(RGBD_DATASETS)} by default)")
+    parser.add_argument("--obstacle-tops", action="store_true",
+                        help="let lidar beams end on the obstacles' tops, as the camera's do (off by default, "
+                             "as in the data sets the report is made from)")
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``pfslam simulate``."""
     simulate(args.dataset, args.out, seed=args.seed, joint_dir=args.joint_dir, force=args.force,
              duration_s=args.duration_s, max_scans=args.max_scans, overview=not args.no_overview, verbose=True,
-             rgbd=not args.no_rgbd)
+             rgbd=not args.no_rgbd, obstacle_tops=args.obstacle_tops)
     return 0

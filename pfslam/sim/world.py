@@ -21,10 +21,14 @@ Every wall is a vertical rectangle standing on the floor (``z ∈ [0, height_m]`
 segments have no thickness. :func:`load_world` expands a file into segment arrays, :meth:`World.in_frame`
 moves a world into another frame (the map frame), :func:`rasterise` gives the true occupancy grid.
 
-Obstacles are their outlines' vertical faces, with no top: a tilted beam that comes down over a box lower
-than the lidar passes through where its top would be and hits the inside of its far face (data_4's box
-against the north wall, 1.2 m tall: 18–19 end points per scan inside its footprint at 1.15–1.2 m, scans
-16783–16850). A real box would be hit on its top, at a distance that depends on the head's pitch.
+For the lidar, obstacles are by default their outlines' vertical faces, with no top: a tilted beam that
+comes down over a box lower than the lidar passes through where its top would be and hits the inside of
+its far face (data_4's box against the north wall, 1.2 m tall: 18–19 end points per scan inside its
+footprint at 1.15–1.2 m, scans 16783–16850). A real box is hit on its top, at a distance that depends on
+the head's pitch; the camera (:mod:`pfslam.sim.camera`) renders the tops, and ``pfslam simulate
+--obstacle-tops`` gives them to the lidar too (:class:`pfslam.sim.lidar.ObstacleTops`). The default stays
+without, so that the published THOR numbers keep their data; what the tops do to the filters is in
+``sweeps/results/rbpf_thor/obstacle_tops/README.md``.
 """
 
 from __future__ import annotations
@@ -78,6 +82,11 @@ class World:
     route_mode: str
     walk: dict = field(default_factory=dict)
     source: dict = field(default_factory=dict)
+
+    @property
+    def solid_heights_m(self) -> F64:
+        """``(M,)`` height of each obstacle of :attr:`solids`, in the same order."""
+        return np.array([float(ob["height_m"]) for ob in self.source.get("obstacles", [])], dtype=np.float64)
 
     @property
     def start_pose(self) -> F64:
