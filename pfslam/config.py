@@ -654,6 +654,13 @@ class RbpfSection:
         The end-point model: σ, the field's reach, and the beam-correlation length (no temperature).
     proposal : pfslam.rbpf.ProposalConfig
         The improved proposal of each particle on its own map.
+    map_scans : {"updates", "all"}
+        Which scans make the output map (:attr:`pfslam.slam.SlamResult.logodds`), each placed at its
+        pose on the heaviest particle's path and mapped with the ``map`` section (so ``map.sticky``
+        acts there, and only there: the particles' own maps are their tiles): ``"updates"`` (the
+        default) the update scans, the path's nodes, as GMapping renders its best particle's map;
+        ``"all"`` every scan, at the estimate after it (the odometry's between updates). The path and
+        every other output are the same either way.
     """
 
     enabled: bool = False
@@ -668,10 +675,12 @@ class RbpfSection:
     stale_fit_gain: float = RbpfConfig.stale_fit_gain
     sensor: SensorModelConfig = field(default_factory=SensorModelConfig)
     proposal: RbpfProposalConfig = field(default_factory=RbpfProposalConfig)
+    map_scans: str = "updates"
 
     def __post_init__(self) -> None:
         if self.tile_cells < 2 or self.tile_cells & (self.tile_cells - 1):
             raise ValueError(f"RbpfSection.tile_cells must be a power of two >= 2, got {self.tile_cells}")
+        one_of(self, "map_scans", ("updates", "all"))
 
 
 # --- the whole ---------------------------------------------------------------------------------

@@ -151,9 +151,16 @@ RBPF = SlamConfig(
 # 0.077, data_0 0.054 / 0.065 / 0.046, data_1 0.043 / 0.087 / 0.044, data_2 0.031 / 0.025 / 0.044, data_3
 # 0.043 / 0.025 / 0.027: mean of the 15 cells 0.097 -> 0.057, worst 0.471 -> 0.174, 9 cells met (data_0
 # seed 0 went 0.033 -> 0.054). sweeps/results/rbpf_thor/README.md, with the scale's constants at x0.5 / x2.
+# The output map (no effect on the path): every scan along the best path, with `best`'s sticky walls
+# (map.sticky 2 log 4, for the reason given there: level beams pass over the low obstacles pitched beams
+# hit), instead of the update scans without. The 15 cells again, every path the same: data_4 map F1
+# 0.813 / 0.702 / 0.807 -> 0.940 / 0.838 / 0.928, so seeds 0 and 2 meet both data_4 targets; every cell's
+# F1 rises (sweeps/results/rbpf_thor/README.md, with map.sticky at x0.5 / x2 and off, and the update scans
+# alone). The map from the true poses scores 0.985 on data_4 (0.866 was the old settings', not a ceiling).
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.proposal.climb_prior": True,
-                        "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True})
+                        "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True,
+                        "rbpf.map_scans": "all", "map.sticky": 2 * LOG4})
 # rbpf-thor decides "stale" by comparison as rbpf does (rbpf.stale_search_yaw_rad 1.05): its 15 cells were
 # first measured with the fraction alone (0); rerun with 1.05 (2026-12-21, scripts/rbpf_thor.py --config),
 # every cell came out the same in every column (ATE, F1, N_eff, resamples, tiles), no update skipped.
@@ -223,6 +230,8 @@ REASONS["rbpf-thor"] = {
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
     "odometry_scale.enabled": "the odometry's distances are corrected by a scale estimated from the best path: along a corridor nothing else fixes the distance, and THOR's odometry is 2-3 % off",
+    "rbpf.map_scans": "the output map is made from every scan along the best path, not only the update scans (the path is the same)",
+    "map.sticky": "in the output map, cells at or above 2 log 4 (walls seen twice) are no longer cleared, as in best: level beams passing over low obstacles would erase them",
 }
 del REASONS["rbpf-thor"]["rbpf.min_hit_ratio"]  # every cell ever hit stays in the field (the comment above RBPF_THOR)
 """Why each profile departs from the study, setting by setting (dotted path → reason): what
@@ -235,7 +244,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, every cell ever hit kept, the climb held by the odometry, its scale estimated (experimental)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, every cell ever hit kept, the climb held by the odometry, its scale estimated, the output map from every scan with sticky walls (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 

@@ -381,7 +381,7 @@ class SlamResult:
     timings : dict
         Seconds: ``wall_s``, ``predict_s``, ``update_s`` (weights, and matching with the proposal),
         ``map_s``, ``resample_s``, ``scan_s`` (beams to body frame); ``loop_s`` with a pose graph,
-        ``offset_s`` with a time offset.
+        ``offset_s`` with a time offset, ``output_map_s`` with the RBPF (its output map, made at the end).
     snapshots : list of (int, ndarray, GridSpec)
         ``(scan index, log-odds copy, grid)`` after each requested scan.
     config : SlamConfig
@@ -499,6 +499,14 @@ def _collect(steps: list[Step], pose: F64) -> dict[str, object]:
     )  # fmt: skip
 
 
+def _rbpf_output_map(slam: ParticleSlam, log: ScanLog, pose: F64, steps: list[Step]) -> LogOddsMap:
+    """The RBPF's output map: the study's log-odds map of its update scans (``rbpf.map_scans = "all"``:
+    of every scan) placed along the best particle's path ``pose`` (K, 3), timed as ``output_map_s``."""
+    with slam._timed("output_map_s"):
+        mapped = range(len(log)) if slam.config.rbpf.map_scans == "all" else [0, *(s.scan for s in steps if s.updated)]
+        return map_from_poses(log, pose, mapped, slam.config)[0]
+
+
 def run(
     log: ScanLog,
     config: SlamConfig | None = None,
@@ -544,8 +552,7 @@ def run(
             snapshots.append((k, grid_map.logodds.copy(), grid_map.spec))
     corrected = slam.finish(steps)
     pose = np.array([s.pose for s in steps]) if corrected is None else corrected
-    # the RBPF's map: the study's log-odds map of its update scans along the best particle's path
-    grid_map = slam.map() if slam.rbpf is None else map_from_poses(log, pose, [0, *(s.scan for s in steps if s.updated)], cfg)[0]
+    grid_map = slam.map() if slam.rbpf is None else _rbpf_output_map(slam, log, pose, steps)
     timings = dict(slam.timings, **({"offset_s": t_offset} if cfg.time_offset.offset_s is not None else {}))
     timings["wall_s"] = time.perf_counter() - t_start
     return SlamResult(

@@ -28,6 +28,23 @@ def test_the_profile_through_run_is_the_rbpf_driver_bit_for_bit(room) -> None:
     assert ours.logodds.max() > 0 > ours.logodds.min()  # the study's map along the best path
 
 
+def test_the_output_map_is_made_from_the_best_path_at_its_updates_or_at_every_scan(room) -> None:
+    from pfslam.mapping import LOG4
+    from pfslam.scans import map_from_poses
+
+    log, _ = room
+    cfg = PROFILES["rbpf"].with_({"time_offset.offset_s": None}, particles=5)
+    nodes, every = run(log, cfg), run(log, cfg.with_({"rbpf.map_scans": "all", "map.sticky": 2 * LOG4}))
+    assert np.array_equal(nodes.pose, every.pose) and np.array_equal(nodes.neff, every.neff)  # the filter is the same
+    by_nodes = map_from_poses(log, nodes.pose, [0, *nodes.update_scans], cfg)[0]
+    by_every = map_from_poses(log, every.pose, range(len(log)), every.config)[0]
+    assert np.array_equal(nodes.logodds, by_nodes.logodds) and np.array_equal(every.logodds, by_every.logodds)
+    assert len(nodes.update_scans) < len(log) // 2 and not np.array_equal(nodes.logodds, every.logodds)
+    assert "output_map_s" in every.timings
+    with pytest.raises(ValueError, match="map_scans"):
+        cfg.with_({"rbpf.map_scans": "some"})
+
+
 def test_online_the_map_is_the_heaviest_particles(room) -> None:
     log, _ = room
     cfg = PROFILES["rbpf"].with_({"time_offset.offset_s": None, "rbpf.trace_misses": True}, particles=5)
