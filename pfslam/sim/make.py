@@ -9,7 +9,7 @@
 ``truth.npz``          :class:`~pfslam.sim.truth.Truth`: true poses, occupancy grid, observed cells
 ``world.json``         the world file, plus ``map_frame_in_world`` (the true pose at the first scan)
 ``manifest.json``      seed, head-motion source and sha256, version, cache key, timings, scan count,
-                       dead-reckoning ATE
+                       dead-reckoning ATE, whether the lidar saw the obstacles' tops
 ``overview.png``       world, true path, dead-reckoning path
 ``DEPTH_K.mat``,       data_0, data_3 and data_4 only (:data:`RGBD_DATASETS`): the head-mounted Kinect's
 ``RGB_K_j.mat``,       depth and colour frames at 10 Hz and its calibration, in the course's layout
@@ -21,8 +21,8 @@ The pipeline: head motion → lidar stamps (40 Hz inside the joint recording) �
 → walk (:mod:`~pfslam.sim.walk`) → map frame → 3-D ray casting (:mod:`~pfslam.sim.lidar`) → readings
 → odometry (:mod:`~pfslam.sim.odometry`) → files. Every random stage has its own generator derived from
 ``(seed, data set, stage)``, so the same seed gives byte-identical files. A data set whose manifest
-holds the same cache key (world file, seed, joint file, simulator version and code, length options) is
-not made again unless ``force``.
+holds the same cache key (world file, seed, joint file, simulator version and code, length options,
+``-rgbd`` and ``-tops`` for the camera and the obstacle tops) is not made again unless ``force``.
 """
 
 from __future__ import annotations
