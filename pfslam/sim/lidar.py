@@ -2,11 +2,12 @@
 
 Each beam leaves the lidar origin along its direction in space (the scan plane tilts with the head), and
 ends at the first of: a wall (the vertical rectangle ``z ∈ [0, height_m]`` above a segment), the floor
-(``z = 0``), or the maximum range; with :class:`ObstacleTops` given, also an obstacle's top (the horizontal
-polygon of its outline at its height). Without them, as in the default data sets, a beam that comes down
-over an obstacle lower than the lidar passes through where its top would be (:mod:`pfslam.sim.world`). :func:`cast_reference` is a small brute-force NumPy version for tests
-and exact cases; :func:`cast_scans` is the fast kernel (numba, parallel over scans) that walks a uniform
-grid of segment buckets (:class:`SegmentGrid`) along each beam.
+(``z = 0``), or the maximum range; with :class:`ObstacleTops` given, also an obstacle's top (the
+horizontal polygon of its outline at its height). Without them, as in the default data sets, a beam that
+comes down over an obstacle lower than the lidar passes through where its top would be
+(:mod:`pfslam.sim.world`). :func:`cast_reference` is a small brute-force NumPy version for tests and
+exact cases; :func:`cast_scans` is the fast kernel (numba, parallel over scans) that walks a uniform grid
+of segment buckets (:class:`SegmentGrid`) along each beam.
 
 :func:`measure` turns noise-free ranges into sensor readings. The encoding of a reading, following
 :class:`~pfslam.logs.log.ScanLog`:
@@ -394,7 +395,8 @@ def _cast_kernel(origins: np.ndarray, rotations: np.ndarray, cos_a: np.ndarray, 
 
 
 def cast_scans(T_world_lidar: ArrayLike, angles_rad: ArrayLike, grid: SegmentGrid,
-               range_max_m: float = 30.0, tops: ObstacleTops | None = None) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+               range_max_m: float = 30.0,
+               tops: ObstacleTops | None = None) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
     """Noise-free ranges of many scans (the fast kernel; same answers as :func:`cast_reference`).
 
     Parameters
