@@ -66,7 +66,7 @@ class OdometryScaleConfig:
     min_window_m : float or None
         The first estimate once this much has been travelled (over all of it); ``None``: ``window_m``.
         **Measured and rejected** for ``rbpf-thor`` (5 m, simulator seeds 0 / 1 / 2,
-        ``sweeps/results/rbpf_thor/min_window/``): data_0, short, gains (0.054 / 0.065 / 0.046 →
+        ``sweeps/results/rbpf_thor/rejected/min_window5.md``): data_0, short, gains (0.054 / 0.065 / 0.046 →
         0.028 / 0.049 / 0.047 m ATE), but data_4 loses (0.063 / 0.174 / 0.077 → 0.217 / 0.196 / 0.061).
     max_correction_m : float
         Steps whose correction along the motion exceeds this are left out (re-localisations).
