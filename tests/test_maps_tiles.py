@@ -333,8 +333,8 @@ def test_per_scan_counts_are_those_of_hitmisscounts() -> None:
     assert per_beam.dense(0, "misses", crop=False)[0].sum() > ref.misses.sum()  # per beam counts more
 
 
-@pytest.mark.parametrize("per_scan", [False, True])
-def test_parallel_writes_give_the_cells_of_one_map_after_the_other(per_scan: bool) -> None:
+@pytest.mark.parametrize("per_scan, heights", [(False, False), (True, False), (False, True)])
+def test_parallel_writes_give_the_cells_of_one_map_after_the_other(per_scan: bool, heights: bool) -> None:
     # the maps of a scan written at once (each from its own slots, shared tiles copied by every writer)
     # hold the same cells as written one after the other, on one thread or all; only tile ids differ
     import numba
@@ -343,7 +343,8 @@ def test_parallel_writes_give_the_cells_of_one_map_after_the_other(per_scan: boo
         rng = np.random.default_rng(11)
         n = 6
         m = TiledMaps(n, resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.3, half_width_m=2.0, grow_m=1.0,
-                      min_hit_ratio=0.3, miss_margin_cells=1, per_scan=per_scan, parallel_writes=parallel)
+                      min_hit_ratio=0.3, miss_margin_cells=1, per_scan=per_scan, parallel_writes=parallel,
+                      heights=heights)
         ang = np.linspace(-np.pi, np.pi, 90, endpoint=False)
         poses = np.zeros((n, 3))
         old = numba.get_num_threads()
@@ -353,7 +354,8 @@ def test_parallel_writes_give_the_cells_of_one_map_after_the_other(per_scan: boo
                 r = 1.0 + 2.5 * rng.random(90)
                 pts = np.c_[r * np.cos(ang), r * np.sin(ang)]
                 poses = poses + rng.normal(0.0, [0.05, 0.05, 0.05], size=(n, 3)) + [0.1, 0.0, 0.0]
-                m.write(poses, [0.05, 0.0], pts, pts[r < 3.0])
+                z = dict(origin_height_m=1.2, ends_height_m=rng.uniform(0.0, 1.0, 90)) if heights else {}
+                m.write(poses, [0.05, 0.0], pts, pts[r < 3.0], **z)
                 if step % 4 == 1:
                     m.resample(rng.integers(0, n, n))
                 check_refcounts(m)
@@ -365,6 +367,64 @@ def test_parallel_writes_give_the_cells_of_one_map_after_the_other(per_scan: boo
     for parallel in (run(True, 1), run(True, numba.config.NUMBA_NUM_THREADS)):
         assert parallel.grid == serial.grid
         for i in range(serial.n):
-            for layer in ("hits", "misses", "field"):
+            for layer in ("hits", "misses", "field") + (("low",) if heights else ()):
                 assert np.array_equal(parallel.dense(i, layer, crop=False)[0], serial.dense(i, layer, crop=False)[0])
         assert parallel.stats().tiles_live == serial.stats().tiles_live
+
+
+def lowest_crossings(spec, origin_rc, ends_rc, z0_m: float, ends_z_m: np.ndarray, margin: int = 0) -> np.ndarray:
+    """Reference of the ``low`` layer: each crossed cell's lowest beam height (mm), the beam's height
+    linear in the Chebyshev distance of the cell from the lidar's (one Bresenham step per cell)."""
+    low = np.full(spec.shape, 65535, dtype=np.int64)
+    r0, c0 = origin_rc
+    for (r1, c1), z1 in zip(ends_rc, ends_z_m):
+        n = max(abs(r1 - r0), abs(c1 - c0))
+        cells = trace_misses(spec, spec.cell_to_world([r0, c0]), spec.cell_to_world([[r1, c1]]), end_margin_cells=margin)
+        for r, c in cells:
+            z = 1000.0 * (z0_m + (z1 - z0_m) * max(abs(r - r0), abs(c - c0)) / n)
+            low[r, c] = min(low[r, c], int(z + 0.5))
+    return low
+
+
+def test_the_low_layer_keeps_each_cells_lowest_beam_height() -> None:
+    # a tilted lidar's beams come down from 1.2 m to where they end; every crossed cell keeps the lowest
+    # height a beam had there, as the reference computes it cell by cell (to the millimetre's rounding)
+    rng = np.random.default_rng(3)
+    kw = dict(resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=2.0)
+    m = TiledMaps(1, **kw, miss_margin_cells=1, heights=True)
+    spec = m.grid
+    origin = np.array([0.05, 0.05])
+    ang = rng.uniform(-np.pi, np.pi, 60)
+    r = rng.uniform(0.5, 1.8, 60)
+    ends = np.c_[r * np.cos(ang), r * np.sin(ang)]
+    z_end = rng.uniform(0.0, 1.0, 60)
+    m.write(np.zeros((1, 3)), origin, ends, ends, origin_height_m=1.2, ends_height_m=z_end)
+    low, _ = m.dense(0, "low", crop=False)
+    want = lowest_crossings(spec, tuple(spec.world_to_cell(origin)), [tuple(e) for e in spec.world_to_cell(ends)],
+                            1.2, z_end, margin=1)
+    assert np.abs(low.astype(np.int64) - want).max() <= 1
+    misses, _ = m.dense(0, "misses", crop=False)
+    assert np.array_equal(misses > 0, want < 65535)  # crossed cells are exactly those with misses
+    assert m.stats().tile_bytes == TiledMaps(1, **kw).stats().tile_bytes + 2 * 8 * 8
+
+
+def test_a_cell_crossed_only_above_a_point_is_unknown_to_it() -> None:
+    # one beam from the lidar at 1.0 m down to the ground 2 m ahead crosses the cell 1 m ahead at 0.5 m:
+    # a point there at 0.9 m is known (a beam went through below it), one at 0.3 m is not (the beam
+    # passed over whatever stands there); a hit cell is known at any height; without heights both are
+    kw = dict(resolution_m=0.1, tile_cells=8, sigma_m=0.1, max_dist_m=0.2, half_width_m=3.0)
+    m = TiledMaps(2, **kw, heights=True)
+    m.write(np.zeros((2, 3)), [0.05, 0.05], [[2.05, 0.05]], [[2.05, 0.05]], origin_height_m=1.0, ends_height_m=[0.0])
+    pts = np.array([[1.05, 0.05], [1.05, 0.05], [2.05, 0.05], [2.55, 0.05]])
+    z = np.array([0.9, 0.3, 1.5, 0.5])
+    assert m.known([0, 0, 0], pts, 0, margin_cells=0, heights_m=z).tolist() == [True, False, True, False]
+    assert m.known([0, 0, 0], pts, 0, margin_cells=0).tolist() == [True, True, True, False]
+    # a lower beam into map 1 only: map 1 learns the cell at 0.3 m is free, map 0 (copy-on-write) does not
+    m.write(np.zeros((1, 3)), [0.05, 0.05], [[1.55, 0.05]], [[1.55, 0.05]], owner=[1], origin_height_m=0.4,
+            ends_height_m=[0.2])
+    assert m.known([0, 0, 0], pts[1:2], 1, margin_cells=0, heights_m=z[1:2]).tolist() == [True]
+    assert m.known([0, 0, 0], pts[1:2], 0, margin_cells=0, heights_m=z[1:2]).tolist() == [False]
+    with pytest.raises(ValueError, match="heights"):
+        m.write(np.zeros((2, 3)), [0.05, 0.05], [[2.05, 0.05]], [[2.05, 0.05]])
+    with pytest.raises(ValueError, match="keep no heights"):
+        TiledMaps(1, **kw).known([0, 0, 0], pts, 0, heights_m=z)

@@ -6,7 +6,7 @@ tiles of ``T × T`` cells (``T`` a power of two) in one pool, and each particle 
 ids::
 
     tables : (N, TR, TC) int32     tile id of tile row tr, tile column tc of particle i; -1 = unknown
-    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32), stamp (int32)
+    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32), stamp (int32), low (uint16, optional)
     refcount : (P,) int32          how many table entries hold each tile (0 = free, recycled)
 
 Cell ``(row, col)`` of the table grid (:attr:`TiledMaps.grid`, a :class:`~pfslam.grid.GridSpec`: the
@@ -26,6 +26,10 @@ Layers of a tile (what the RBPF's matcher and its output need):
   beams of one scan counts two misses; with ``per_scan`` a write (one scan) counts a cell at most one
   hit or one miss, and no miss where it hit (as :class:`pfslam.frontend.hitmiss.HitMissCounts`),
   remembered in a fourth layer, ``stamp`` (int32: the last write that counted the cell);
+* ``low`` (only with ``heights``) — the lowest height above the ground, in mm (uint16; 65535: none), at
+  which a beam crossed the cell, the beam's height taken linearly from the lidar to its end. A tilted
+  lidar's beam that passes over an obstacle crosses its cells high; an end point later found on the
+  obstacle's top, lower, is not contradicted by it (:meth:`TiledMaps.probe` with ``heights_m``);
 * ``field`` — the likelihood field of the occupied cells: ``−½ (min(d, d_max) / σ)²``, ``d`` the exact
   Euclidean distance between cell centres to the nearest occupied cell. A cell is occupied once hit,
   and, with ``min_hit_ratio`` set, while ``hits ≥ min_hit_ratio · (hits + misses)``: a person walking
@@ -57,6 +61,7 @@ I64 = NDArray[np.int64]
 U16 = NDArray[np.uint16]
 
 _U16_MAX = 65535
+_NO_CROSSING = 65535  # the low layer of a cell no beam crossed (heights in mm below it)
 
 
 def splat_offsets(resolution_m: float, sigma_m: float, max_dist_m: float) -> tuple[I64, I64, F32]:
@@ -106,7 +111,8 @@ def _alloc(refcount, free, state):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor):  # pragma: no cover
+def _writable(tables, i, tr, tc, field, hits, misses, stamp, low, refcount, free, state, floor):  # pragma: no cover
+    # low: the lowest crossing height layer, or an empty pool (shape (0, T, T)) when heights are not kept
     t = tables[i, tr, tc]
     if t < 0:
         t = _alloc(refcount, free, state)
@@ -115,6 +121,8 @@ def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, sta
         hits[t, :, :] = 0
         misses[t, :, :] = 0
         stamp[t, :, :] = -1
+        if low.shape[0] > 0:
+            low[t, :, :] = _NO_CROSSING
         tables[i, tr, tc] = t
     elif refcount[t] > 1:  # shared: detach a private copy
         n = _alloc(refcount, free, state)
@@ -123,6 +131,8 @@ def _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, sta
         hits[n, :, :] = hits[t, :, :]
         misses[n, :, :] = misses[t, :, :]
         stamp[n, :, :] = stamp[t, :, :]
+        if low.shape[0] > 0:
+            low[n, :, :] = low[t, :, :]
         if state[1] >= 0:  # serial: the source loses a holder now
             refcount[t] -= 1
         else:  # parallel: the popped place in the map's own slots remembers the source, lowered after
@@ -139,7 +149,7 @@ def _occupied(h, m, ratio):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc, sp_val,
+def _refield(tables, i, field, hits, misses, stamp, low, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc, sp_val,
              ratio):  # pragma: no cover - compiled
     # cell (r, c) stopped being occupied: every cell of its disc whose value came from it takes the value
     # of its nearest occupied cell (the offsets are sorted nearest first: the first found is the max)
@@ -166,12 +176,12 @@ def _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor
                     v = sp_val[s2]
                     break
         if field[tq, qr & mask, qc & mask] != v:
-            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, stamp, refcount, free, state, floor)
+            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, stamp, low, refcount, free, state, floor)
             field[tq, qr & mask, qc & mask] = v
 
 
 @numba.njit(cache=True)
-def _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hr, hc, sp_dr, sp_dc,
+def _write_hits(tables, field, hits, misses, stamp, low, refcount, free, state, floor, shift, i, hr, hc, sp_dr, sp_dc,
                 sp_val, ratio, scan):  # pragma: no cover - compiled
     # the hits of map i; scan >= 0: a cell counts one hit per scan (stamped with the scan)
     _, n_tr, n_tc = tables.shape
@@ -183,7 +193,7 @@ def _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor
         c = hc[h]
         if not (0 <= r < rows and 0 <= c < cols):
             continue
-        t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, stamp, refcount, free, state, floor)
+        t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, stamp, low, refcount, free, state, floor)
         if scan >= 0:
             if stamp[t, r & mask, c & mask] == scan:
                 continue
@@ -204,7 +214,7 @@ def _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor
                     tr = rr >> shift
                     tc = cc >> shift
                     if tr != ltr or tc != ltc:
-                        lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor)
+                        lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, low, refcount, free, state, floor)
                         ltr = tr
                         ltc = tc
                     if field[lt, rr & mask, cc & mask] < sp_val[s]:
@@ -212,17 +222,19 @@ def _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor
 
 
 @numba.njit(cache=True)
-def _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, r0, c0, end_r, end_c, hit_r,
-               hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover - compiled
+def _write_one(tables, field, hits, misses, stamp, low, refcount, free, state, floor, shift, i, r0, c0, end_r, end_c,
+               hit_r, hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan, z0_mm, end_z_mm):  # pragma: no cover - compiled
     # one scan into map i from the lidar's cell (r0, c0). scan >= 0 (per scan): the hits first, stamped,
     # then the misses, a cell at most one per scan and none where it was hit in this scan (as
-    # HitMissCounts); scan < 0 (per beam): misses, then hits
+    # HitMissCounts); scan < 0 (per beam): misses, then hits. With the low layer (low.shape[0] > 0), each
+    # crossed cell keeps the lowest height (mm) at which a beam crossed it, the beam's height taken
+    # linearly from z0_mm at the lidar to end_z_mm[v] at its end, by the Bresenham step
     _, n_tr, n_tc = tables.shape
     mask = (1 << shift) - 1
     rows = n_tr << shift
     cols = n_tc << shift
     if scan >= 0:
-        _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r, hit_c, sp_dr,
+        _write_hits(tables, field, hits, misses, stamp, low, refcount, free, state, floor, shift, i, hit_r, hit_c, sp_dr,
                     sp_dc, sp_val, ratio, scan)
     ltr = -1
     ltc = -1
@@ -237,13 +249,15 @@ def _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor,
         err = dc - dr
         r = r0
         c = c0
+        n_steps = max(dr, dc)
+        step = 0
         while r != r1 or c != c1:
             near = abs(r - r1) <= margin and abs(c - c1) <= margin
             if not near and 0 <= r < rows and 0 <= c < cols:
                 tr = r >> shift
                 tc = c >> shift
                 if tr != ltr or tc != ltc:
-                    lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, refcount, free, state, floor)
+                    lt = _writable(tables, i, tr, tc, field, hits, misses, stamp, low, refcount, free, state, floor)
                     ltr = tr
                     ltc = tc
                 m = misses[lt, r & mask, c & mask]
@@ -251,12 +265,17 @@ def _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor,
                 if scan >= 0:
                     fresh = stamp[lt, r & mask, c & mask] != scan
                     stamp[lt, r & mask, c & mask] = scan
+                if low.shape[0] > 0:
+                    z = z0_mm + (end_z_mm[v] - z0_mm) * (step / n_steps)
+                    zq = _NO_CROSSING - 1 if z >= _NO_CROSSING - 1 else (0 if z <= 0.0 else int(z + 0.5))
+                    if zq < low[lt, r & mask, c & mask]:
+                        low[lt, r & mask, c & mask] = zq
                 if fresh and m < 65535:
                     misses[lt, r & mask, c & mask] = m + 1
                     h0 = np.int64(hits[lt, r & mask, c & mask])
                     if ratio > 0 and h0 > 0 and _occupied(h0, np.int64(m), ratio) and not _occupied(
                             h0, np.int64(m) + 1, ratio):  # seen through often enough: forgotten
-                        _refield(tables, i, field, hits, misses, stamp, refcount, free, state, floor, shift, r, c,
+                        _refield(tables, i, field, hits, misses, stamp, low, refcount, free, state, floor, shift, r, c,
                                  sp_dr, sp_dc, sp_val, ratio)
             e2 = 2 * err
             if e2 > -dr:
@@ -265,31 +284,34 @@ def _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor,
             if e2 < dc:
                 err += dc
                 r += sr
+            step += 1
     if scan < 0:
-        _write_hits(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, i, hit_r, hit_c, sp_dr,
+        _write_hits(tables, field, hits, misses, stamp, low, refcount, free, state, floor, shift, i, hit_r, hit_c, sp_dr,
                     sp_dc, sp_val, ratio, scan)
 
 
 @numba.njit(cache=True)
-def _write(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c, hit_r,
-           hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover - compiled
+def _write(tables, field, hits, misses, stamp, low, refcount, free, state, floor, shift, owner, origin_rc, end_r, end_c,
+           hit_r, hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan, z0_mm, end_z_mm):  # pragma: no cover - compiled
     # map owner[k] at pose k, one after the other, allocating from the shared pool
     for k in range(owner.shape[0]):
-        _write_one(tables, field, hits, misses, stamp, refcount, free, state, floor, shift, owner[k], origin_rc[k, 0],
-                   origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k], sp_dr, sp_dc, sp_val, ratio, margin, scan)
+        _write_one(tables, field, hits, misses, stamp, low, refcount, free, state, floor, shift, owner[k],
+                   origin_rc[k, 0], origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k], sp_dr, sp_dc, sp_val, ratio,
+                   margin, scan, z0_mm, end_z_mm)
 
 
 @numba.njit(cache=True, parallel=True)
-def _write_parallel(tables, field, hits, misses, stamp, refcount, slots, bounds, pstate, floor, shift, owner, origin_rc,
-                    end_r, end_c, hit_r, hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan):  # pragma: no cover
+def _write_parallel(tables, field, hits, misses, stamp, low, refcount, slots, bounds, pstate, floor, shift, owner,
+                    origin_rc, end_r, end_c, hit_r, hit_c, sp_dr, sp_dc, sp_val, ratio, margin, scan, z0_mm,
+                    end_z_mm):  # pragma: no cover
     # the maps at once: map owner[k] allocates only from its own slots, slots[bounds[k]:bounds[k + 1]] (the
     # last one a sentinel), with its own state pstate[k]; a shared tile is copied by every map that
     # writes it and never written in place, and no reference count is lowered here (after, from the sources
     # each copy leaves in its popped place)
     for k in numba.prange(owner.shape[0]):
-        _write_one(tables, field, hits, misses, stamp, refcount, slots[bounds[k] : bounds[k + 1]], pstate[k], floor,
-                   shift, owner[k], origin_rc[k, 0], origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k], sp_dr,
-                   sp_dc, sp_val, ratio, margin, scan)
+        _write_one(tables, field, hits, misses, stamp, low, refcount, slots[bounds[k] : bounds[k + 1]], pstate[k],
+                   floor, shift, owner[k], origin_rc[k, 0], origin_rc[k, 1], end_r[k], end_c[k], hit_r[k], hit_c[k],
+                   sp_dr, sp_dc, sp_val, ratio, margin, scan, z0_mm, end_z_mm)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -503,9 +525,12 @@ def _climb_particles(poses, bx, by, tables, field, x0, y0, inv, floor, shift, xy
 
 
 @numba.njit(cache=True)
-def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, field, x0, y0, inv, floor, shift, margin, known, fld):  # pragma: no cover
+def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, low, bz_mm, field, x0, y0, inv, floor, shift, margin, known,
+                  fld):  # pragma: no cover
     # for each end point at (x, y, yaw) on map i: known[j], whether it falls within `margin` cells
-    # ((2 margin + 1)^2) of a cell that a beam reached, and fld[j], the field in its own cell (nearest cell)
+    # ((2 margin + 1)^2) of a cell that a beam reached, and fld[j], the field in its own cell (nearest cell).
+    # With heights (bz_mm of length > 0), a crossed cell counts only if a beam crossed it at or below the
+    # point's height bz_mm[j]; a hit cell always
     mask = (1 << shift) - 1
     rows = tables.shape[1] << shift
     cols = tables.shape[2] << shift
@@ -521,8 +546,12 @@ def _probe_points(x, y, yaw, bx, by, tables, i, hits, misses, field, x0, y0, inv
                 if found or r < 0 or cc < 0 or r >= rows or cc >= cols:
                     continue
                 t = tables[i, r >> shift, cc >> shift]
-                if t >= 0 and (hits[t, r & mask, cc & mask] > 0 or misses[t, r & mask, cc & mask] > 0):
+                if t < 0:
+                    continue
+                if hits[t, r & mask, cc & mask] > 0:
                     found = True
+                elif misses[t, r & mask, cc & mask] > 0:
+                    found = bz_mm.shape[0] == 0 or low[t, r & mask, cc & mask] <= bz_mm[j]
         known[j] = found
 
 
@@ -604,6 +633,9 @@ class TiledMaps:
     parallel_writes : bool
         Write the maps of one scan at once, on numba's threads (:meth:`_write_in_parallel`): the same
         cells as one after the other, in other tile ids. ``False``: one after the other.
+    heights : bool
+        Keep the ``low`` layer (module docstring): each write then needs the heights of the lidar and of
+        the beam ends, and :meth:`probe` can take the points' heights. Two more bytes per cell.
 
     Examples
     --------
@@ -618,7 +650,7 @@ class TiledMaps:
     def __init__(self, n_maps: int, resolution_m: float = 0.05, tile_cells: int = 32, sigma_m: float = 0.05,
                  max_dist_m: float = 0.3, half_width_m: float = 20.0, grow_m: float = 20.0,
                  min_hit_ratio: float | None = None, miss_margin_cells: int = 0, per_scan: bool = False,
-                 parallel_writes: bool = True) -> None:
+                 parallel_writes: bool = True, heights: bool = False) -> None:
         if n_maps < 1:
             raise ValueError(f"TiledMaps: n_maps must be at least 1, got {n_maps}")
         if tile_cells < 2 or tile_cells & (tile_cells - 1):
@@ -632,6 +664,7 @@ class TiledMaps:
         self.min_hit_ratio = min_hit_ratio
         self.miss_margin_cells = int(miss_margin_cells)
         self.per_scan = bool(per_scan)
+        self.heights = bool(heights)
         self.parallel_writes = bool(parallel_writes)
         self._writes = 0  # writes so far: the stamp of the next (per_scan)
         self._ratio = 0.0 if min_hit_ratio is None else float(min_hit_ratio)
@@ -655,6 +688,7 @@ class TiledMaps:
         self.hits: U16 = np.empty((cap, t, t), dtype=np.uint16)
         self.misses: U16 = np.empty((cap, t, t), dtype=np.uint16)
         self.stamp: I32 = np.empty((cap, t, t), dtype=np.int32)  # the last write that counted the cell (per_scan)
+        self.low: U16 = np.empty((cap if self.heights else 0, t, t), dtype=np.uint16)  # lowest crossing (mm)
         self.refcount: I32 = np.zeros(cap, dtype=np.int32)
         self.free: I32 = np.zeros(cap, dtype=np.int32)
         self._state = np.zeros(4, dtype=np.int64)  # [n_free, high, tiles copied, tiles allocated fresh]
@@ -707,7 +741,8 @@ class TiledMaps:
             return
         new_cap = max(2 * cap, high + extra + 64)
         t = self.tile_cells
-        for name, dtype in (("field", np.float32), ("hits", np.uint16), ("misses", np.uint16), ("stamp", np.int32)):
+        layers = [("field", np.float32), ("hits", np.uint16), ("misses", np.uint16), ("stamp", np.int32)]
+        for name, dtype in layers + ([("low", np.uint16)] if self.heights else []):
             arr = np.empty((new_cap, t, t), dtype=dtype)
             arr[:high] = getattr(self, name)[:high]
             setattr(self, name, arr)
@@ -720,7 +755,8 @@ class TiledMaps:
     # -- write ----------------------------------------------------------------------------------------
 
     def write(self, poses: ArrayLike, origin_body_m: ArrayLike, ends_body_m: ArrayLike, hits_body_m: ArrayLike,
-              owner: ArrayLike | None = None) -> None:
+              owner: ArrayLike | None = None, origin_height_m: float | None = None,
+              ends_height_m: ArrayLike | None = None) -> None:
         """Write one scan into every map, map ``i`` at ``poses[i]``: misses along the beams, then the hits.
 
         Parameters
@@ -735,6 +771,11 @@ class TiledMaps:
             The end points that hit something, body frame.
         owner : (M,) array_like of int, optional
             The maps written (distinct), pose ``k`` into map ``owner[k]``; default every map (``M = N``).
+        origin_height_m : float, optional
+            The lidar's height above the ground; needed, with ``ends_height_m``, by maps that keep heights.
+        ends_height_m : (V,) array_like of float, optional
+            The height above the ground of each beam end. Each crossed cell keeps the lowest height at which
+            a beam crossed it (the beam's height linear from the lidar to its end, in mm).
         """
         own = np.arange(self.n, dtype=np.int64) if owner is None else np.asarray(owner, dtype=np.int64).reshape(-1)
         if len(np.unique(own)) != len(own) or (len(own) and (own.min() < 0 or own.max() >= self.n)):
@@ -743,6 +784,15 @@ class TiledMaps:
         o = np.asarray(origin_body_m, dtype=np.float64).reshape(1, 2)
         ends = np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
         hits = np.asarray(hits_body_m, dtype=np.float64).reshape(-1, 2)
+        if self.heights:
+            if origin_height_m is None or ends_height_m is None:
+                raise ValueError("TiledMaps.write: maps that keep heights need origin_height_m and ends_height_m")
+            z0_mm = 1000.0 * float(origin_height_m)
+            end_z_mm = 1000.0 * np.asarray(ends_height_m, dtype=np.float64).reshape(-1)
+            if len(end_z_mm) != len(ends) or not (np.isfinite(z0_mm) and np.isfinite(end_z_mm).all()):
+                raise ValueError(f"TiledMaps.write: ends_height_m must hold {len(ends)} finite heights, one per end")
+        else:
+            z0_mm, end_z_mm = 0.0, np.zeros(0)
         c, s = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
 
         def world(b: F64) -> F64:
@@ -759,14 +809,15 @@ class TiledMaps:
         args = (own, np.ascontiguousarray(cells[:, 0, :]), np.ascontiguousarray(cells[:, 1 : 1 + v, 0]),
                 np.ascontiguousarray(cells[:, 1 : 1 + v, 1]), np.ascontiguousarray(cells[:, 1 + v :, 0]),
                 np.ascontiguousarray(cells[:, 1 + v :, 1]), self._sp_dr, self._sp_dc, self._sp_val, self._ratio,
-                self.miss_margin_cells, np.int32(self._writes if self.per_scan else -1))
+                self.miss_margin_cells, np.int32(self._writes if self.per_scan else -1), z0_mm,
+                np.ascontiguousarray(end_z_mm))
         if self.parallel_writes and len(own) > 1:
             self._write_in_parallel(*args)
         else:
             lo = (cells.min(axis=1) - self._splat_cells) >> self.shift
             hi = (cells.max(axis=1) + self._splat_cells) >> self.shift
             self._reserve(int(np.prod(hi - lo + 1, axis=1).sum()))  # a bound on the tiles this write allocates
-            _write(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, self.free, self._state,
+            _write(self.tables, self.field, self.hits, self.misses, self.stamp, self.low, self.refcount, self.free, self._state,
                    np.float32(self.floor), self.shift, *args)
         self._writes += 1
 
@@ -812,7 +863,7 @@ class TiledMaps:
         pstate = np.zeros((m, 4), dtype=np.int64)
         pstate[:, 0] = quota
         pstate[:, 1] = -1
-        _write_parallel(self.tables, self.field, self.hits, self.misses, self.stamp, self.refcount, slots, bounds, pstate,
+        _write_parallel(self.tables, self.field, self.hits, self.misses, self.stamp, self.low, self.refcount, slots, bounds, pstate,
                         np.float32(self.floor), self.shift, own, origin_rc, end_r, end_c, hit_r, hit_c, *rest)
         if (pstate[:, 1] == -2).any():
             raise RuntimeError("TiledMaps.write: a parallel write needed more tiles than were marked (a bug)")
@@ -886,7 +937,8 @@ class TiledMaps:
                          1.0 / self.resolution_m, self.floor, self.shift, out)
         return out
 
-    def probe(self, pose: ArrayLike, points_body_m: ArrayLike, i: int, margin_cells: int = 1) -> tuple[NDArray[np.bool_], F64]:
+    def probe(self, pose: ArrayLike, points_body_m: ArrayLike, i: int, margin_cells: int = 1,
+              heights_m: ArrayLike | None = None) -> tuple[NDArray[np.bool_], F64]:
         """What map ``i`` knows where each end point falls at ``pose``, in one pass.
 
         Parameters
@@ -897,6 +949,10 @@ class TiledMaps:
         margin_cells : int
             How near a reached cell a point must fall to be known: 1 (default) within one cell (3 × 3),
             0 in a reached cell itself.
+        heights_m : (H,) array_like of float, optional
+            The points' heights above the ground, for maps that keep heights: a cell that beams only crossed
+            above a point's height is not known to it (a beam that passed over an obstacle says nothing
+            about its top, where the point may lie). A hit cell is known at any height.
 
         Returns
         -------
@@ -913,16 +969,24 @@ class TiledMaps:
         if not (isinstance(margin_cells, (int, np.integer)) and margin_cells >= 0):
             raise ValueError(f"TiledMaps.probe: margin_cells must be a non-negative integer, got {margin_cells!r}")
         bx, by = self._points(points_body_m)
+        bz_mm = np.zeros(0)
+        if heights_m is not None:
+            if not self.heights:
+                raise ValueError("TiledMaps.probe: heights_m given, but these maps keep no heights (heights=False)")
+            bz_mm = 1000.0 * np.asarray(heights_m, dtype=np.float64).reshape(-1)
+            if len(bz_mm) != len(bx):
+                raise ValueError(f"TiledMaps.probe: {len(bz_mm)} heights for {len(bx)} points")
         known = np.zeros(len(bx), dtype=np.bool_)
         fld = np.empty(len(bx), dtype=np.float64)
         _probe_points(float(p[0]), float(p[1]), float(p[2]), bx, by, self.tables, int(i), self.hits, self.misses,
-                      self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, int(margin_cells),
+                      self.low, np.ascontiguousarray(bz_mm), self.field, self.x0_m, self.y0_m, 1.0 / self.resolution_m, self.floor, self.shift, int(margin_cells),
                       known, fld)
         return known, fld
 
-    def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int, margin_cells: int = 1) -> NDArray[np.bool_]:
+    def known(self, pose: ArrayLike, points_body_m: ArrayLike, i: int, margin_cells: int = 1,
+              heights_m: ArrayLike | None = None) -> NDArray[np.bool_]:
         """``(H,)`` bool: the ``known`` half of :meth:`probe`."""
-        return self.probe(pose, points_body_m, i, margin_cells)[0]
+        return self.probe(pose, points_body_m, i, margin_cells, heights_m)[0]
 
     def climb(self, poses: ArrayLike, points_body_m: ArrayLike, xy_step_m: float = 0.05, yaw_step_rad: float = 0.02,
               n_halvings: int = 4, max_iters: int = 40, prior: ArrayLike | None = None,
@@ -979,11 +1043,14 @@ class TiledMaps:
         return out, ll
 
     def dense(self, i: int, layer: str = "hits", crop: bool = True) -> tuple[NDArray[np.generic], GridSpec]:
-        """Map ``i``'s layer (``"hits"``, ``"misses"``, ``"field"``) as one dense grid, and its placement.
+        """Map ``i``'s layer (``"hits"``, ``"misses"``, ``"field"``; ``"low"`` with heights) as one dense grid.
 
-        Unknown tiles read 0 (counts) or the floor (field). ``crop``: only the box of known tiles.
+        Unknown tiles read 0 (counts), the floor (field) or 65535 (low: no crossing). ``crop``: only the box
+        of known tiles. Returns the grid and its placement.
         """
         layers: dict[str, NDArray[np.generic]] = {"hits": self.hits, "misses": self.misses, "field": self.field}
+        if self.heights:
+            layers["low"] = self.low
         if layer not in layers:
             raise ValueError(f"TiledMaps.dense: layer must be one of {sorted(layers)}, got {layer!r}")
         src = layers[layer]
@@ -994,7 +1061,7 @@ class TiledMaps:
             (r0, c0), (r1, c1) = known.min(axis=0), known.max(axis=0) + 1
         else:
             r0, c0, r1, c1 = 0, 0, tab.shape[0], tab.shape[1]
-        fill = self.floor if layer == "field" else 0
+        fill = self.floor if layer == "field" else (_NO_CROSSING if layer == "low" else 0)
         out = np.full(((r1 - r0) * t, (c1 - c0) * t), fill, dtype=src.dtype)
         for tr, tc in known:
             if r0 <= tr < r1 and c0 <= tc < c1:
@@ -1008,7 +1075,7 @@ class TiledMaps:
         n_free, high = int(self._state[0]), int(self._state[1])
         rc = self.refcount[:high]
         t = self.tile_cells
-        tile_bytes = t * t * (4 + 2 + 2 + 4)
+        tile_bytes = t * t * (4 + 2 + 2 + 4 + (2 if self.heights else 0))
         live = int(np.count_nonzero(rc > 0))
         table_bytes = int(self.tables.nbytes)
         return TileStats(
