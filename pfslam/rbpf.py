@@ -85,6 +85,8 @@ from .maps.tiles import TiledMaps, TileStats, robust_prior_log_terms
 from .resample import RESAMPLERS
 
 F64 = NDArray[np.float64]
+#: The heights above the ground of one scan's lidar, its points ``(H,)`` and its ends ``(V,)`` (metres).
+ScanHeights = tuple[float, ArrayLike, ArrayLike]
 I64 = NDArray[np.int64]
 
 #: :meth:`Rbpf.update` samples the live tiles every this many updates (for the peak memory).
@@ -124,6 +126,20 @@ class SensorModelConfig:
         (:mod:`pfslam.frontend.odomscale`), the scale fell from 1.025 to 0.99 along the east and north
         corridors, where the matcher alone decides it, and the run ended 1.45 m off (a scratch patch, one
         seed); with the own cell, 1.016–1.030 all the way and 0.063 m (``sweeps/results/rbpf_thor/``).
+    unknown_by_height : bool
+        With ``skip_unknown``: a cell that beams only crossed *above* an end point's height is unknown to
+        that point (the maps keep each cell's lowest crossing, :class:`pfslam.maps.TiledMaps` with
+        ``heights``); a hit cell is known at any height. A tilted lidar's beams pass over a low obstacle
+        and cross its cells high; later, pitched further down, they end on its top. In two dimensions those
+        cells read free, so every top hit scored as far from any wall, and the matcher moved the pose back
+        until the top hits fell on the cells earlier top hits had filled: a horizontal surface seen by a
+        pitched beam moves with the robot, as the floor does. Needs the scan's heights
+        (:class:`pfslam.scans.ScanPoints`). On a planar lidar every beam stays at the lidar's height, and
+        the rule leaves out exactly the points the plain one does. Measured (``rbpf-thor``, 15 cells,
+        ``sweeps/results/rbpf_thor/``): on data made with ``pfslam simulate --obstacle-tops``, data_4
+        0.937 / 0.450 / 1.224 → 0.088 / 0.085 / 0.060 m (an oracle that removed the top hits gave 0.041 m
+        at seed 0), mean of the 15 cells 0.235 → 0.077 m; on the default data, mean 0.057 → 0.052, worst
+        0.174 → 0.100 m.
     weigh_unfit : bool
         Weigh the particles on a scan that fits no pose of the window (under
         :attr:`RbpfConfig.min_fit_ratio` at its best pose) and is taken all the same (not stale by
@@ -165,6 +181,7 @@ class SensorModelConfig:
     correlation_m: float = 0.3
     match_spacing_m: float = 0.0
     skip_unknown: bool = False
+    unknown_by_height: bool = False
     weigh_unfit: bool = True
     miss_margin_sigmas: float = 1.0
 
@@ -473,6 +490,8 @@ class RbpfConfig:
             raise ValueError(f"RbpfConfig.stale_fit_gain must be at least 1, got {self.stale_fit_gain}")
         if self.sensor.skip_unknown and not self.trace_misses:
             raise ValueError("RbpfConfig: sensor.skip_unknown needs trace_misses (what the map knows is where beams went)")
+        if self.sensor.unknown_by_height and not self.sensor.skip_unknown:
+            raise ValueError("RbpfConfig: sensor.unknown_by_height needs sensor.skip_unknown (it refines what is unknown)")
 
 
 def decorrelated_points(points_body_m: ArrayLike, spacing_m: float) -> F64:
@@ -607,7 +626,7 @@ class Rbpf:
                               half_width_m=config.map_half_width_m, grow_m=config.map_half_width_m,
                               min_hit_ratio=config.min_hit_ratio,
                               miss_margin_cells=int(math.ceil(s.miss_margin_sigmas * s.sigma_m / config.resolution_m - 1e-9)),
-                              per_scan=config.count_per_scan)
+                              per_scan=config.count_per_scan, heights=s.unknown_by_height)
         self.poses: F64 = np.zeros((n, 3))  # at the last update
         self.log_w: F64 = np.full(n, -math.log(n))
         self.moved: F64 = np.zeros(3)  # odometry since the last update, body frame
@@ -695,7 +714,7 @@ class Rbpf:
         return out
 
     def update(self, points_body_m: ArrayLike, origin_body_m: ArrayLike, odom_increment_body: ArrayLike,
-               ends_body_m: ArrayLike | None = None) -> RbpfStep:
+               ends_body_m: ArrayLike | None = None, heights_m: ScanHeights | None = None) -> RbpfStep:
         """Take one scan and the odometry increment that led to it.
 
         Parameters
@@ -708,6 +727,9 @@ class Rbpf:
             Odometry ``[dx_m, dy_m, dyaw_rad]`` since the previous scan, in the previous body frame.
         ends_body_m : (V, 2) array_like of float, optional
             Every beam end that clears free space (hits and no-return clearing points); default the hits.
+        heights_m : (float, (H,) array_like, (V,) array_like), optional
+            The heights above the ground of the lidar, of the points and of the ends (the ends default to
+            the points'); needed with ``sensor.unknown_by_height``.
 
         Returns
         -------
@@ -716,8 +738,21 @@ class Rbpf:
         cfg = self.config
         pts = np.asarray(points_body_m, dtype=np.float64).reshape(-1, 2)
         ends = pts if ends_body_m is None else np.asarray(ends_body_m, dtype=np.float64).reshape(-1, 2)
+        z_kw: dict[str, Any] = {}  # the write's heights (sensor.unknown_by_height)
+        pts_z: F64 | None = None
+        if cfg.sensor.unknown_by_height:
+            if heights_m is None:
+                raise ValueError("Rbpf.update: sensor.unknown_by_height needs the scan's heights (heights_m)")
+            pts_z = np.asarray(heights_m[1], dtype=np.float64).reshape(-1)
+            ends_z = pts_z if ends_body_m is None else np.asarray(heights_m[2], dtype=np.float64).reshape(-1)
+            if len(pts_z) != len(pts) or len(ends_z) != len(ends):
+                raise ValueError(f"Rbpf.update: heights for {len(pts_z)} points and {len(ends_z)} ends, "
+                                 f"expected {len(pts)} and {len(ends)}")
+            z_kw = dict(origin_height_m=float(heights_m[0]), ends_height_m=ends_z)
         if not (cfg.trace_misses or cfg.min_hit_ratio is not None):
             ends = ends[:0]
+            if z_kw:
+                z_kw["ends_height_m"] = z_kw["ends_height_m"][:0]
         origin = np.asarray(origin_body_m, dtype=np.float64).reshape(2)
         self._calls += 1
         if cfg.refine_final:
@@ -726,7 +761,7 @@ class Rbpf:
         if self.n_updates == 0:  # the first scan makes the first map, at [0, 0, 0], shared by all
             self.poses = se2_compose(self.poses, self.moved)
             self.moved = np.zeros(3)
-            self.maps.write(self.poses[:1], origin, ends, pts, owner=[0])
+            self.maps.write(self.poses[:1], origin, ends, pts, owner=[0], **z_kw)
             self.maps.resample(np.zeros(cfg.particles, dtype=np.int64))
             self._record(self.poses.copy(), np.arange(cfg.particles), None, False)
             return RbpfStep(True, self.pose())
@@ -735,7 +770,7 @@ class Rbpf:
         if not (dist >= cfg.update_travel_m or turn >= cfg.update_turn_rad) or len(pts) == 0:
             return RbpfStep(False, self.pose())
         t0 = time.perf_counter()
-        proposed = self._propose(pts, dist, turn)  # times its window, climb and weights itself
+        proposed = self._propose(pts, dist, turn, pts_z)  # times its window, climb and weights itself
         if proposed is None:  # the scan fits no pose in the window: skipped, the odometry adds up
             self.skipped.append(self._calls - 1)
             self._skips_in_row += 1
@@ -749,7 +784,7 @@ class Rbpf:
         neff = float(1.0 / np.dot(w, w))
         best = int(np.argmax(self.log_w))
         t2 = time.perf_counter()
-        self.maps.write(new, origin, ends, pts)
+        self.maps.write(new, origin, ends, pts, **z_kw)
         t3 = time.perf_counter()
         resampled = neff < cfg.resample_threshold * cfg.particles
         parent = np.arange(cfg.particles)
@@ -817,14 +852,14 @@ class Rbpf:
             self.neff.append(neff)
             self.resampled.append(resampled)
 
-    def _propose(self, pts: F64, dist: float, turn: float) -> tuple[F64, F64] | None:
+    def _propose(self, pts: F64, dist: float, turn: float, pts_z: F64 | None = None) -> tuple[F64, F64] | None:
         """New poses ``(N, 3)`` and their log-weight increments ``(N,)`` (see :class:`ProposalConfig`);
         ``None`` when ``min_fit_ratio`` skips the update."""
         pc, sc = self.config.proposal, self.config.sensor
         n = self.config.particles
         pred = se2_compose(self.poses, self.moved)
         if sc.skip_unknown:
-            pts = pts[self.maps.known(pred[self.best], pts, self.best, margin_cells=0)]
+            pts = pts[self.maps.known(pred[self.best], pts, self.best, margin_cells=0, heights_m=pts_z)]
         sig = np.array([pc.noise_xy_m, pc.noise_xy_m, pc.noise_yaw_rad]) + pc.noise_per_motion * np.array([dist, dist, turn])
         match_pts = decorrelated_points(pts, sc.match_spacing_m)
         weight_pts = decorrelated_points(pts, sc.correlation_m)

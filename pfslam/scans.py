@@ -54,11 +54,25 @@ class ScanPoints:
         Polygon vertices: hits and no-return clearing points, beam order.
     origin_xy_m : (2,) ndarray of float64
         Lidar position.
+    hits_height_m, vertices_height_m : (H,) and (M,) ndarray of float64, optional
+        Heights above the ground of the end points and of the vertices (a clearing point of a no-return
+        beam that came down to the ground height is at that height).
+    origin_height_m : float, optional
+        The lidar's height above the ground.
     """
 
     hits_xy_m: F64
     vertices_xy_m: F64
     origin_xy_m: F64
+    hits_height_m: F64 | None = None
+    vertices_height_m: F64 | None = None
+    origin_height_m: float | None = None
+
+    def heights(self) -> tuple[float, F64, F64]:
+        """``(origin, hits, vertices)`` heights, as :meth:`pfslam.rbpf.Rbpf.update` takes them."""
+        if self.origin_height_m is None or self.hits_height_m is None or self.vertices_height_m is None:
+            raise ValueError("ScanPoints: these scan points carry no heights")
+        return self.origin_height_m, self.hits_height_m, self.vertices_height_m
 
 
 def sensor_frame(robot: Robot, joints_rad: ArrayLike | None) -> tuple[F64, F64]:
@@ -135,11 +149,12 @@ def classify_beams(
         f = (h0 - ground_height_m) / (h0 - height[clip])
         x[clip] = frame_t[0] + f * (x[clip] - frame_t[0])
         y[clip] = frame_t[1] + f * (y[clip] - frame_t[1])
+        height[clip] = ground_height_m
     keep = ~low | clip
     good = ~low & is_hit
     verts = np.stack([x[keep], y[keep]], axis=-1)
     hits = np.stack([x[good], y[good]], axis=-1)
-    return ScanPoints(hits, verts, np.array(frame_t[:2], dtype=np.float64))
+    return ScanPoints(hits, verts, np.array(frame_t[:2], dtype=np.float64), height[good], height[keep], float(h0))
 
 
 class ScanClassifier:

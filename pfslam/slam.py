@@ -318,7 +318,8 @@ class ParticleSlam:
         with self._timed("scan_s"):
             sp = self.classifier.classify(ranges_m, joints_rad, angles_rad)
         with self._timed("update_s"):
-            st = self.rbpf.update(sp.hits_xy_m, sp.origin_xy_m, inc, sp.vertices_xy_m)
+            heights = sp.heights() if self.rbpf.config.sensor.unknown_by_height else None
+            st = self.rbpf.update(sp.hits_xy_m, sp.origin_xy_m, inc, sp.vertices_xy_m, heights)
         up = st.updated and k > 0
         if scale is not None and up:
             scale.observe(self._raw_since_update)

@@ -284,6 +284,8 @@ def test_known_points_are_where_beams_went_and_skip_unknown_needs_the_misses() -
     with pytest.raises(ValueError, match="trace_misses"):
         RbpfConfig(sensor=SensorModelConfig(skip_unknown=True))
     RbpfConfig(trace_misses=True, sensor=SensorModelConfig(skip_unknown=True))
+    with pytest.raises(ValueError, match="unknown_by_height needs sensor.skip_unknown"):
+        RbpfConfig(trace_misses=True, sensor=SensorModelConfig(unknown_by_height=True))
 
 
 @pytest.mark.parametrize("stale_search_yaw_rad", [0.0, 1.05])
