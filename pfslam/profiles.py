@@ -157,8 +157,23 @@ RBPF = SlamConfig(
 # 0.813 / 0.702 / 0.807 -> 0.940 / 0.838 / 0.928, so seeds 0 and 2 meet both data_4 targets; every cell's
 # F1 rises (sweeps/results/rbpf_thor/README.md, with map.sticky at x0.5 / x2 and off, and the update scans
 # alone). The map from the true poses scores 0.985 on data_4 (0.866 was the old settings', not a ceiling).
+# Then obstacles with tops (pfslam simulate --obstacle-tops): rbpf-thor broke on them (data_4 0.94 / 0.45 /
+# 1.22 m), and an oracle that turned every top hit into a no-return mended data_4 seed 0 (0.041 m): a beam
+# pitched down onto a box's top ends a fixed distance ahead of the robot, as on the floor, in cells that
+# beams passing over the box had crossed, so they read free and every update was pulled back. The tiles now
+# keep each cell's lowest crossing height, and a cell that beams crossed only above an end point is unknown
+# to it (rbpf.sensor.unknown_by_height; no constant). 15 cells, seeds 0-2, ATE (m), before -> now:
+#   with tops: data_4 0.937 / 0.450 / 1.224 -> 0.088 / 0.085 / 0.060, data_0 0.092 / 0.208 / 0.192 ->
+#   0.054 / 0.102 / 0.036, data_1 0.041 / 0.091 / 0.041 -> 0.392 / 0.089 / 0.069 (seed 0 jumps 0.45 m in a
+#   corridor; with the filter's seed 1, 0.035), data_3 0.053 / 0.045 / 0.047 -> 0.026 / 0.028 / 0.024;
+#   mean 0.235 -> 0.077, worst 1.224 -> 0.392
+#   default data: data_4 0.063 / 0.174 / 0.077 -> 0.055 / 0.084 / 0.067, data_0 0.054 / 0.065 / 0.046 ->
+#   0.050 / 0.100 / 0.034, data_1 0.043 / 0.087 / 0.044 -> 0.051 / 0.090 / 0.073 (aligned 0.016 / 0.036 /
+#   0.016 -> 0.021 / 0.039 / 0.016: a rigid offset), data_2 0.031 / 0.025 / 0.044 -> 0.021 / 0.036 / 0.045,
+#   data_3 0.043 / 0.025 / 0.027 -> 0.025 / 0.025 / 0.017; mean 0.057 -> 0.052, worst 0.174 -> 0.100, cells
+#   meeting their targets 11 -> 10 (sweeps/results/rbpf_thor/README.md and obstacle_tops/).
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
-                        "rbpf.proposal.climb_prior": True,
+                        "rbpf.sensor.unknown_by_height": True, "rbpf.proposal.climb_prior": True,
                         "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True,
                         "rbpf.map_scans": "all", "map.sticky": 2 * LOG4})
 # rbpf-thor decides "stale" by comparison as rbpf does (rbpf.stale_search_yaw_rad 1.05): its 15 cells were
@@ -228,6 +243,7 @@ REASONS["rbpf-thor"] = {
     **REASONS["rbpf"],
     "rbpf.trace_misses": "the tiles trace each beam's free cells, so the map knows where no beam has been",
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
+    "rbpf.sensor.unknown_by_height": "a cell that beams crossed only above an end point is unknown to it: beams that passed over a box say nothing about its top, where pitched beams later end (obstacles with tops: data_4 0.45-1.22 -> 0.06-0.09 m)",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
     "odometry_scale.enabled": "the odometry's distances are corrected by a scale estimated from the best path: along a corridor nothing else fixes the distance, and THOR's odometry is 2-3 % off",
     "rbpf.map_scans": "the output map is made from every scan along the best path, not only the update scans (the path is the same)",
@@ -244,7 +260,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out, every cell ever hit kept, the climb held by the odometry, its scale estimated, the output map from every scan with sticky walls (experimental)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out (by height), every cell ever hit kept, the climb held by the odometry, its scale estimated, the output map from every scan with sticky walls (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 

@@ -109,3 +109,20 @@ def test_a_run_without_the_rbpf_has_no_rbpf_section(room, tmp_path) -> None:
     log, _ = room
     res = run(log.slice(0, 20), PROFILES["scanmatch"])
     assert res.rbpf is None and "rbpf" not in write_report(res, log.slice(0, 20), tmp_path)
+
+
+def test_by_height_on_a_planar_lidar_is_the_plain_unknown_rule_bit_for_bit(room) -> None:
+    # every beam of a planar lidar stays at the lidar's height, so no cell is crossed above a point: the
+    # height rule (rbpf.sensor.unknown_by_height) leaves out exactly the points the plain rule does
+    log, _ = room
+    cfg = PROFILES["rbpf-thor"].with_({"time_offset.offset_s": None, "odometry_scale.enabled": False,
+                                      "rbpf.map_scans": "updates"}, particles=5)
+    assert cfg.rbpf.sensor.unknown_by_height  # the profile's
+    plain, by_height = run(log, cfg.with_({"rbpf.sensor.unknown_by_height": False})), run(log, cfg)
+    assert np.array_equal(plain.pose, by_height.pose) and np.array_equal(plain.neff, by_height.neff)
+    assert by_height.rbpf["tiles"]["tile_bytes"] == plain.rbpf["tiles"]["tile_bytes"] + 2 * 32 * 32
+    with pytest.raises(ValueError, match="heights"):
+        from pfslam.rbpf import Rbpf
+
+        Rbpf(rbpf_config(cfg), np.random.default_rng(0)).update(
+            [[1.0, 0.0]], [0.0, 0.0], [0.0, 0.0, 0.0])
