@@ -6,7 +6,8 @@ tiles of ``T × T`` cells (``T`` a power of two) in one pool, and each particle 
 ids::
 
     tables : (N, TR, TC) int32     tile id of tile row tr, tile column tc of particle i; -1 = unknown
-    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32), stamp (int32), low (uint16, optional)
+    pool   : (P, T, T) per layer   hits (uint16), misses (uint16), field (float32), stamp (int32),
+                                   low (uint16, with heights)
     refcount : (P,) int32          how many table entries hold each tile (0 = free, recycled)
 
 Cell ``(row, col)`` of the table grid (:attr:`TiledMaps.grid`, a :class:`~pfslam.grid.GridSpec`: the
@@ -149,8 +150,8 @@ def _occupied(h, m, ratio):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _refield(tables, i, field, hits, misses, stamp, low, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc, sp_val,
-             ratio):  # pragma: no cover - compiled
+def _refield(tables, i, field, hits, misses, stamp, low, refcount, free, state, floor, shift, r, c, sp_dr, sp_dc,
+             sp_val, ratio):  # pragma: no cover - compiled
     # cell (r, c) stopped being occupied: every cell of its disc whose value came from it takes the value
     # of its nearest occupied cell (the offsets are sorted nearest first: the first found is the max)
     _, n_tr, n_tc = tables.shape
@@ -176,7 +177,8 @@ def _refield(tables, i, field, hits, misses, stamp, low, refcount, free, state, 
                     v = sp_val[s2]
                     break
         if field[tq, qr & mask, qc & mask] != v:
-            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, stamp, low, refcount, free, state, floor)
+            tq = _writable(tables, i, qr >> shift, qc >> shift, field, hits, misses, stamp, low, refcount, free, state,
+                           floor)
             field[tq, qr & mask, qc & mask] = v
 
 
@@ -193,7 +195,8 @@ def _write_hits(tables, field, hits, misses, stamp, low, refcount, free, state, 
         c = hc[h]
         if not (0 <= r < rows and 0 <= c < cols):
             continue
-        t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, stamp, low, refcount, free, state, floor)
+        t = _writable(tables, i, r >> shift, c >> shift, field, hits, misses, stamp, low, refcount, free, state,
+                      floor)
         if scan >= 0:
             if stamp[t, r & mask, c & mask] == scan:
                 continue
