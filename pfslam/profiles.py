@@ -171,7 +171,9 @@ RBPF = SlamConfig(
 #   0.050 / 0.100 / 0.034, data_1 0.043 / 0.087 / 0.044 -> 0.051 / 0.090 / 0.073 (aligned 0.016 / 0.036 /
 #   0.016 -> 0.021 / 0.039 / 0.016: a rigid offset), data_2 0.031 / 0.025 / 0.044 -> 0.021 / 0.036 / 0.045,
 #   data_3 0.043 / 0.025 / 0.027 -> 0.025 / 0.025 / 0.017; mean 0.057 -> 0.052, worst 0.174 -> 0.100, cells
-#   meeting their targets 11 -> 10 (sweeps/results/rbpf_thor/README.md and obstacle_tops/).
+#   meeting their targets 11 -> 10 (sweeps/results/rbpf_thor/README.md and obstacle_tops/). The two data
+#   sets that lost, again at the filter's seed 1 (by_height_seed1/): data_0 mean 0.056 -> 0.050, data_1
+#   with tops 0.063 -> 0.054 (data_0 seed 1 0.067 -> 0.068, data_1 seed 0 0.073 -> 0.035).
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.sensor.unknown_by_height": True, "rbpf.proposal.climb_prior": True,
                         "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True,
