@@ -61,8 +61,8 @@ I32 = NDArray[np.int32]
 I64 = NDArray[np.int64]
 U16 = NDArray[np.uint16]
 
-_U16_MAX = 65535
-_NO_CROSSING = 65535  # the low layer of a cell no beam crossed (heights in mm below it)
+_U16_MAX = 65535  # counts saturate here
+_NO_CROSSING = _U16_MAX  # the low layer of a cell no beam crossed (heights in mm below it)
 
 
 def splat_offsets(resolution_m: float, sigma_m: float, max_dist_m: float) -> tuple[I64, I64, F32]:
@@ -202,7 +202,7 @@ def _write_hits(tables, field, hits, misses, stamp, low, refcount, free, state, 
                 continue
             stamp[t, r & mask, c & mask] = scan
         hv = hits[t, r & mask, c & mask]
-        if hv < 65535:
+        if hv < _U16_MAX:
             hits[t, r & mask, c & mask] = hv + 1
         mv = np.int64(misses[t, r & mask, c & mask])
         if not _occupied(np.int64(hv), mv, ratio) and _occupied(np.int64(hv) + 1, mv, ratio):
@@ -273,7 +273,7 @@ def _write_one(tables, field, hits, misses, stamp, low, refcount, free, state, f
                     zq = _NO_CROSSING - 1 if z >= _NO_CROSSING - 1 else (0 if z <= 0.0 else int(z + 0.5))
                     if zq < low[lt, r & mask, c & mask]:
                         low[lt, r & mask, c & mask] = zq
-                if fresh and m < 65535:
+                if fresh and m < _U16_MAX:
                     misses[lt, r & mask, c & mask] = m + 1
                     h0 = np.int64(hits[lt, r & mask, c & mask])
                     if ratio > 0 and h0 > 0 and _occupied(h0, np.int64(m), ratio) and not _occupied(
