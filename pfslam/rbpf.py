@@ -173,6 +173,24 @@ class SensorModelConfig:
         (``sweeps/results/rbpf_thor/rejected/``): the pull back along data_4's north corridor that it was
         meant to remove stayed; 2 moved the cells within their noise (mean ATE of 15 cells 0.057 → 0.058 m),
         and 4 broke data_4 at seed 2 (1.28 m).
+    weigh_prior : bool
+        With :attr:`ProposalConfig.mode` ``"optimum"``, weigh each particle by the sensor model at its
+        optimum ``x*`` **and** the motion prior there, ``log p(z | x*, m) + log p(x* | x', u)``: the
+        window's robust prior (:func:`robust_motion_log_prior`, with
+        :attr:`ProposalConfig.odometry_outlier_rate` and the window's volume) of ``x*`` about the
+        particle's prediction. The weight is the proposal's normaliser (Grisetti 2007, eq. 10),
+        ``η = ∫ p(z | x, m) p(x | x', u) dx``; at its peak (Laplace's method) ``log η ≈ log p(z | x*, m) +
+        log p(x* | x', u) + ½ log |2π Σ*|``, and the last term is about the same for every particle. Off
+        (GMapping's practice), the weight is the likelihood alone: a particle that its climb carried far
+        from its prediction, onto a fit no better than its neighbours', weighs as much as one that stayed
+        where its odometry put it. Along a corridor, where the likelihood is flat, that happens: on data_4
+        (simulator seed 0, with ``odometry_scale.min_window_m`` 5) particle 25 of 30 moved 0.52 m back at
+        scan 13098; it weighed 0.22 of the heaviest then, was the heaviest four updates later, and its line
+        was the best path to the end, 0.5 m off (ATE 0.41 m; 0.090 m with the prior in the weights).
+        ``mode="gaussian"`` has the prior in ``η`` already. No constant of its own. On ``rbpf-thor``'s 15
+        cells, simulator seeds 0–2 (``sweeps/results/rbpf_thor/README.md``): mean ATE 0.052 → 0.050 m,
+        cells meeting issue 10's targets 10 → 12 (data_4 seed 1's map F1 0.839 → 0.947); with obstacle
+        tops mean 0.088 → 0.058 m, worst 0.392 → 0.127 m (data_1 seed 0's 0.45 m jump gone).
     """
 
     sigma_m: float = 0.05
@@ -184,6 +202,7 @@ class SensorModelConfig:
     unknown_by_height: bool = False
     weigh_unfit: bool = True
     miss_margin_sigmas: float = 1.0
+    weigh_prior: bool = False
 
     def __post_init__(self) -> None:
         positive(self, "sigma_m", "max_dist_m", "max_range_m", "correlation_m")
@@ -916,6 +935,8 @@ class Rbpf:
         tm["climb_s"] += t2 - t1
         if pc.mode == "optimum":
             lw: F64 = self.maps.score(opt, weight_pts)
+            if sc.weigh_prior:  # the proposal's normaliser at its peak, not the likelihood alone
+                lw = lw + robust_motion_log_prior(se2_relative(pred, opt), sig, pc.odometry_outlier_rate, volume)
         else:
             opt, lw = self._sample_gaussian(opt, pred, sig, weight_pts)
         if unweighed:  # the scan fits nowhere: it moves the particles and writes their maps, but does not judge them

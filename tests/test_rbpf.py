@@ -11,7 +11,8 @@ import pytest
 
 from pfslam.sim.room import synthetic_log
 from pfslam.geometry import se2_compose
-from pfslam.rbpf import ProposalConfig, Rbpf, RbpfConfig, SensorModelConfig, decorrelated_points, run_log
+from pfslam.rbpf import (ProposalConfig, Rbpf, RbpfConfig, SensorModelConfig, decorrelated_points,
+                         robust_motion_log_prior, run_log)
 
 
 @pytest.fixture(scope="module")
@@ -359,3 +360,37 @@ def test_the_miss_margin_is_a_multiple_of_sigma_in_whole_cells() -> None:
     assert (cells(1.0, 0.05), cells(2.0, 0.05), cells(0.5, 0.05), cells(0.0, 0.05), cells(2.0, 0.06)) == (1, 2, 1, 0, 3)
     with pytest.raises(ValueError):
         SensorModelConfig(miss_margin_sigmas=-1.0)
+
+
+def test_with_weigh_prior_a_particle_pays_for_the_distance_its_proposal_moved_it() -> None:
+    # the corner of the tests above, seen again after an odometry step of 0.25 m that was right; particle 1
+    # is put 0.15 m off beforehand, and the climb takes both particles onto the walls. Weighed by the
+    # likelihood at the optimum alone, the two weigh the same; weighed by the proposal's normaliser at
+    # its peak (likelihood × motion prior), particle 1 pays for the ~0.12 m more that it moved (σ 0.045 m),
+    # what the robust prior says, under its cap
+    walls = [np.c_[np.full(41, 2.0), np.linspace(-2, 2, 41)], np.c_[np.linspace(-2, 2, 41), np.full(41, 2.0)],
+             np.c_[np.linspace(-2, 2, 41), np.full(41, -2.0)]]
+    scan = np.concatenate(walls)
+
+    def second(weigh_prior: bool) -> tuple[np.ndarray, np.ndarray]:
+        pc = ProposalConfig(search_xy_m=0.0, search_yaw_rad=0.0, noise_xy_m=0.02, noise_per_motion=0.1)
+        cfg = RbpfConfig(particles=2, proposal=pc, sensor=SensorModelConfig(weigh_prior=weigh_prior), resample_threshold=0.0)
+        f = Rbpf(cfg, np.random.default_rng(1))
+        f.update(scan, np.zeros(2), np.zeros(3))
+        f.poses = f.poses + np.array([[0.0, 0.0, 0.0], [0.15, 0.0, 0.0]])
+        step = f.update(scan - [0.25, 0.0], np.zeros(2), np.array([0.25, 0.0, 0.0]))
+        assert step.updated
+        return f.poses.copy(), f.log_w.copy()
+
+    poses, lw = second(False)
+    assert poses[:, 0] == pytest.approx([0.25, 0.25], abs=0.04)  # both on the walls (a 0.05 m grid)
+    assert abs(poses[0, 0] - poses[1, 0]) < 0.01
+    assert abs(lw[0] - lw[1]) < 0.5
+    poses_p, lw_p = second(True)
+    assert poses_p == pytest.approx(poses)  # the same proposal: only the weights differ
+    pred = np.array([[0.25, 0.0, 0.0], [0.40, 0.0, 0.0]])
+    sig = np.array([0.02 + 0.1 * 0.25, 0.02 + 0.1 * 0.25, 0.01])
+    _, volume = ProposalConfig(search_xy_m=0.0, search_yaw_rad=0.0).window()
+    prior = robust_motion_log_prior(poses_p - pred, sig, 0.01, volume)
+    assert lw_p[0] - lw_p[1] == pytest.approx(lw[0] - lw[1] + prior[0] - prior[1], abs=1e-6)
+    assert lw_p[0] - lw_p[1] > 2.5
