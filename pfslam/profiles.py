@@ -174,8 +174,22 @@ RBPF = SlamConfig(
 #   meeting their targets 11 -> 10 (sweeps/results/rbpf_thor/README.md and obstacle_tops/). The two data
 #   sets that lost, again at the filter's seed 1 (by_height_seed1/): data_0 mean 0.056 -> 0.050, data_1
 #   with tops 0.063 -> 0.054 (data_0 seed 1 0.067 -> 0.068, data_1 seed 0 0.073 -> 0.035).
+# Then the weights took the motion prior at each particle's optimum (rbpf.sensor.weigh_prior; no
+# constant): the proposal's normaliser at its peak, not the likelihood alone, so that a particle whose climb
+# carried it along a corridor, onto a fit no better than the others', pays for the distance. 15 cells,
+# seeds 0-2, ATE (m), before -> now:
+#   default data: data_4 0.055 / 0.084 / 0.067 -> 0.076 / 0.058 / 0.077 (F1 0.952 / 0.839 / 0.941 ->
+#   0.903 / 0.947 / 0.911: seed 1 now meets both targets), data_0 0.050 / 0.100 / 0.034 -> 0.031 / 0.103 /
+#   0.034, data_1 0.051 / 0.090 / 0.073 -> 0.053 / 0.089 / 0.040, data_2 0.021 / 0.036 / 0.045 -> 0.033 /
+#   0.037 / 0.043, data_3 0.025 / 0.025 / 0.017 -> 0.028 / 0.025 / 0.028; mean 0.052 -> 0.050, worst 0.100
+#   -> 0.103, cells meeting their targets 10 -> 12
+#   with tops: data_4 0.088 / 0.085 / 0.060 -> 0.087 / 0.127 / 0.074, data_0 0.054 / 0.102 / 0.036 -> 0.054
+#   / 0.067 / 0.034, data_1 0.392 / 0.089 / 0.069 -> 0.041 / 0.089 / 0.040 (seed 0's 0.45 m jump is gone),
+#   data_3 0.026 / 0.028 / 0.024 -> 0.024 / 0.029 / 0.025; mean 0.088 -> 0.058, worst 0.392 -> 0.127,
+#   cells meeting their targets (data_2's three with them) 8 -> 10 (sweeps/results/rbpf_thor/README.md)
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.sensor.unknown_by_height": True, "rbpf.proposal.climb_prior": True,
+                        "rbpf.sensor.weigh_prior": True,
                         "rbpf.min_hit_ratio": None, "odometry_scale.enabled": True,
                         "rbpf.map_scans": "all", "map.sticky": 2 * LOG4})
 # rbpf-thor decides "stale" by comparison as rbpf does (rbpf.stale_search_yaw_rad 1.05): its 15 cells were
@@ -247,6 +261,7 @@ REASONS["rbpf-thor"] = {
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
     "rbpf.sensor.unknown_by_height": "a cell that beams crossed only above an end point is unknown to it: beams that passed over a box say nothing about its top, where pitched beams later end (obstacles with tops: data_4 0.45-1.22 -> 0.06-0.09 m)",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
+    "rbpf.sensor.weigh_prior": "each particle is weighed by the scan score plus the motion prior at its optimum (the proposal's normaliser at its peak), so a particle that its climb carried along a corridor pays for the distance (15 cells met 10 -> 12, with tops 8 -> 10)",
     "odometry_scale.enabled": "the odometry's distances are corrected by a scale estimated from the best path: along a corridor nothing else fixes the distance, and THOR's odometry is 2-3 % off",
     "rbpf.map_scans": "the output map is made from every scan along the best path, not only the update scans (the path is the same)",
     "map.sticky": "in the output map, cells at or above 2 log 4 (walls seen twice) are no longer cleared, as in best: level beams passing over low obstacles would erase them",
@@ -262,7 +277,7 @@ SUMMARIES: dict[str, str] = {
     "scanmatch": "planar logs, first round (motion-gated updates, scan-matching proposal on hit counts)",
     "benchmark": "planar logs (scanmatch with the odometry time offset and moving objects faded)",
     "rbpf": "Rao-Blackwellized: 30 particles, each with its own map (the default for planar logs)",
-    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out (by height), every cell ever hit kept, the climb held by the odometry, its scale estimated, the output map from every scan with sticky walls (experimental)",
+    "rbpf-thor": "rbpf for THOR's tilted lidar: unknown end points left out (by height), every cell ever hit kept, the climb held by the odometry and the weights paying for it, its scale estimated, the output map from every scan with sticky walls (experimental)",
 }
 """One line per profile, for ``pfslam profiles``."""
 
