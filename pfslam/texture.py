@@ -41,11 +41,14 @@ the filter's; it takes better poses (a smoother or a pose graph), not a cell rul
 translation rms 7 mm): 31.01 / 30.85 dB with ``1 / Z²``, the other rules within 0.6 dB, none better than
 0.11 dB. data_4 (the filter 0.2–1.4 m off after t ≈ 280 s): 35.03 / 18.10 dB, every rule 17.9–18.2 dB; over
 the cells seen only from frames under 2.5 cm (5.4 % of the floor) 38.22 / 38.74 dB, under 10 cm (40 %)
-35.37 / 30.65 dB. With the poses of ``rbpf-thor`` instead (30 particles, simulator seed 0, the runs of
-``sweeps/results/rbpf_thor/table.md``: ATE 0.050 and 0.055 m, against ``best``'s 0.033 and 0.83; their
+35.37 / 30.65 dB. With the poses of ``rbpf-thor`` instead (30 particles, simulator seed 0; their
 ``trajectory.tum`` mapped by :func:`texture_map`, as ``scripts/texture_study.py --runs`` does; one run
-each): data_0 30.12 dB, data_4 29.67 dB. So on data_4 a filter that is not lost clears 20 dB; on data_0
-``best``'s better path maps better (33.00 dB).
+each): the runs of ``sweeps/results/rbpf_thor/before_weigh_prior.md`` (ATE 0.050 and 0.055 m, against
+``best``'s 0.033 and 0.83) give data_0 30.12 dB, data_4 29.67 dB; those of ``table.md`` (the weights with
+the motion prior: 0.031 and 0.076 m) data_0 32.54 dB, data_4 27.49 dB. So on data_4 a filter that is not
+lost clears 20 dB; on data_0 ``best``'s path still maps best (33.00 dB). Climbing every scan's pose of
+``best``'s data_0 path on ``best``'s own final map (a scratch probe, as ``rbpf-thor``'s final refinement
+does on its particle's map) made it worse: ATE 0.033 → 0.074 m, 33.00 → 31.82 dB.
 
 Frames are projected :data:`FRAMES_PER_CHUNK` at a time by one numba kernel (:func:`floor_samples` returns
 the samples themselves, for studies of the cell rule) and accumulated into per-cell weighted sums; the mean
