@@ -191,6 +191,9 @@ class SensorModelConfig:
         cells, simulator seeds 0–2 (``sweeps/results/rbpf_thor/README.md``): mean ATE 0.052 → 0.050 m,
         cells meeting issue 10's targets 10 → 12 (data_4 seed 1's map F1 0.839 → 0.947); with obstacle
         tops mean 0.088 → 0.058 m, worst 0.392 → 0.127 m (data_1 seed 0's 0.45 m jump gone).
+        On the planar ``rbpf`` profile, a probe (``sweeps/results/rbpf_sensitivity/README.md``): its own
+        runs do not move, Intel's break at seed 5 is mended (0.42 → 0.028 m), but the three cells of its
+        sensitivity table that break the rule break as badly or worse: off there.
     """
 
     sigma_m: float = 0.05
