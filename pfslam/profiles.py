@@ -187,6 +187,9 @@ RBPF = SlamConfig(
 #   / 0.067 / 0.034, data_1 0.392 / 0.089 / 0.069 -> 0.041 / 0.089 / 0.040 (seed 0's 0.45 m jump is gone),
 #   data_3 0.026 / 0.028 / 0.024 -> 0.024 / 0.029 / 0.025; mean 0.088 -> 0.058, worst 0.392 -> 0.127,
 #   cells meeting their targets (data_2's three with them) 8 -> 10 (sweeps/results/rbpf_thor/README.md)
+#   at the filter's seed 1, default data (weigh_prior_seed1/): mean 0.107 -> 0.059, worst 0.921 -> 0.114
+#   (data_4 seed 2 broke without it), cells met 9 -> 8 (data_0 seeds 0-1 and data_1 seed 1 lose 2-4 cm).
+#   No break (> 0.3 m) in the 42 cells run with it, three without: taken for that, at a few cm in some cells.
 RBPF_THOR = RBPF.with_({"rbpf.trace_misses": True, "rbpf.sensor.skip_unknown": True,
                         "rbpf.sensor.unknown_by_height": True, "rbpf.proposal.climb_prior": True,
                         "rbpf.sensor.weigh_prior": True,
@@ -261,7 +264,7 @@ REASONS["rbpf-thor"] = {
     "rbpf.sensor.skip_unknown": "end points where no beam has been are left out: the tilted lidar reaches past the map along corridors, and there the field pulled every update back",
     "rbpf.sensor.unknown_by_height": "a cell that beams crossed only above an end point is unknown to it: beams that passed over a box say nothing about its top, where pitched beams later end (obstacles with tops: data_4 0.45-1.22 -> 0.06-0.09 m)",
     "rbpf.proposal.climb_prior": "the climb goes up the posterior (scan score plus the robust motion prior): along a corridor the odometry holds what the walls leave free (data_4 16.9 -> 0.25 m)",
-    "rbpf.sensor.weigh_prior": "each particle is weighed by the scan score plus the motion prior at its optimum (the proposal's normaliser at its peak), so a particle that its climb carried along a corridor pays for the distance (15 cells met 10 -> 12, with tops 8 -> 10)",
+    "rbpf.sensor.weigh_prior": "each particle is weighed by the scan score plus the motion prior at its optimum (the proposal's normaliser at its peak), so a particle that its climb carried along a corridor pays for the distance (no break in 42 cells, three without; cells met 10 -> 12 at filter seed 0, 9 -> 8 at seed 1)",
     "odometry_scale.enabled": "the odometry's distances are corrected by a scale estimated from the best path: along a corridor nothing else fixes the distance, and THOR's odometry is 2-3 % off",
     "rbpf.map_scans": "the output map is made from every scan along the best path, not only the update scans (the path is the same)",
     "map.sticky": "in the output map, cells at or above 2 log 4 (walls seen twice) are no longer cleared, as in best: level beams passing over low obstacles would erase them",
